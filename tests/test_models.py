@@ -319,6 +319,15 @@ def test_builder_reads_m_from_spec_and_rejects_bad_specs():
         SUASEncoder(M_INTRUDERS, SUASActorCriticConfig(**SMALL))(obs, mask[..., 1:])
 
 
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA")
+def test_cuda_device():
+    spec, aspec = make_specs()
+    ac_cuda = make_actor_critic(spec, aspec, device="cuda", **SMALL)
+    td = make_td((2, 3)).to("cuda")
+    out = ac_cuda.critic(ac_cuda.policy(td))
+    assert out[VALUE_KEY].device.type == "cuda" and torch.isfinite(out[VALUE_KEY]).all()
+
+
 def test_real_env_rollout_if_available():
     envs = pytest.importorskip("torchrl_suas.envs")
     if not hasattr(envs, "AirspaceEnv"):

@@ -361,6 +361,25 @@ class AirspaceEnv(EnvBase):
     def _set_seed(self, seed: int | None) -> None:
         self._rng.manual_seed(torch.seed() if seed is None else int(seed))
 
+    # ------------------------------------------------------------------ scripting
+    def place_aircraft(self, env_index: int, slot: int, route: int, leg: int, xy, psi: float,
+                       speed: float, last_command: float = 0.0) -> None:
+        """Put one aircraft in a slot (scripted scenarios, tests): flying towards waypoint ``leg`` of
+        ``route`` from position ``xy`` with heading ``psi`` (rad) and ``speed`` (m/s)."""
+        n_wp = int(self.routes.n_waypoints[route])
+        if not (0 <= slot < self.n_slots and 0 <= route < self.config.network.n_routes and 1 <= leg < n_wp):
+            raise ValueError(f"place_aircraft: slot {slot}, route {route} or leg {leg} out of range")
+        b, s = env_index, slot
+        self.active[b, s] = True
+        self.route[b, s], self.leg[b, s] = route, leg
+        self.pos[b, s] = torch.as_tensor(xy, dtype=self.pos.dtype, device=self.device)
+        self.psi[b, s], self.speed[b, s], self.last_command[b, s] = psi, speed, last_command
+        wp, _, remaining = self.routes.lookup(self.route[b, s], self.leg[b, s])
+        self.dist_to_go[b, s] = (wp - self.pos[b, s]).norm() + remaining
+        self.spawn_time[b, s] = self.time[b]
+        self.flight_id[b, s] = self.next_flight_id[b]
+        self.next_flight_id[b] += 1
+
     # ------------------------------------------------------------------ inspection
     def snapshot(self, env_index: int = 0) -> dict:
         """Copy of one airspace's aircraft state (for rendering and export), as CPU tensors."""

@@ -118,7 +118,7 @@ class SUASEncoder(nn.Module):
         present = intruder_mask.reshape(-1, self.n_intruders + 1)[:, 1:].to(torch.bool)
         scales = self.config.scales
         own = normalize_rows(obs[:, 0], scales.position, scales)
-        intruders = torch.where(present.unsqueeze(-1), obs[:, 1:], torch.zeros((), dtype=obs.dtype, device=obs.device))
+        intruders = torch.where(present.unsqueeze(-1), obs[:, 1:], obs.new_zeros(()))
         intruders = normalize_rows(intruders, scales.relative_position, scales)
         h_own = self.ownship_encoder(own)
         h_int = self.intruder_encoder(intruders)

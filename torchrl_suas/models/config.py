@@ -19,6 +19,10 @@ def _check_int(name: str, value: Any, minimum: int) -> None:
 class SUASActorCriticConfig:
     """Hyperparameters of the Fig. 2 network; the number of intruders and actions come from specs.
 
+    The default ``hidden=64, heads=4`` (42,884 parameters for m=5) costs about 0.14 s per forward+
+    backward of 10^4 aircraft on one CPU thread (``hidden=128``: 167,684 parameters, about 0.4 s),
+    so the 2e6-transition, 8-epoch PPO budget of Section IV-A fits in minutes on two CPU cores.
+
     Attributes:
         hidden: width of every embedding and hidden layer.
         heads: attention heads; must divide ``hidden``.

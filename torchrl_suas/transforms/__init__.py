@@ -1,1 +1,74 @@
-"""torchrl_suas.transforms."""
+"""R-contamination GPS corruption (Definition 1, Theorem 1) as TorchRL transforms.
+
+- :class:`GPSSpoofTransform` (:mod:`.gps_spoof`): the transform of ``eq:r_contam``;
+- :mod:`.attacks`: pluggable attacks (``first_order``, ``pgd``, ``policy_kl``, ``uniform``,
+  ``gaussian``, ``drag_off``, ``shared_source``), :data:`ATTACKS`, :func:`make_attack`;
+- :mod:`.kappa`: the bound kappa of ``eq:uncertainty_set`` (:func:`airspace_kappa`);
+- :mod:`.keys`: the keys the transform writes (import them in losses).
+"""
+
+from torchrl_suas.transforms.attacks import (
+    ATTACKS,
+    Attack,
+    AttackContext,
+    DragOffAttack,
+    FirstOrderAttack,
+    GaussianAttack,
+    PGDAttack,
+    PolicyKLAttack,
+    SharedSourceAttack,
+    UniformAttack,
+    first_order_xi,
+    make_attack,
+    project,
+    register_attack,
+)
+from torchrl_suas.transforms.gps_spoof import GPSSpoofTransform
+from torchrl_suas.transforms.kappa import (
+    AIRSPACE_POSITION_IDX,
+    KAPPA_DG,
+    KAPPA_PSI_DEG,
+    KAPPA_V,
+    KAPPA_XY,
+    airspace_kappa,
+)
+from torchrl_suas.transforms.keys import (
+    ADV_OBS_KEY,
+    AGENT_MASK_KEY,
+    CLEAN_OBS_KEY,
+    CORRUPTED_KEY,
+    INTRUDER_MASK_KEY,
+    OBS_KEY,
+    derived_keys,
+)
+
+__all__ = [
+    "GPSSpoofTransform",
+    "ATTACKS",
+    "Attack",
+    "AttackContext",
+    "DragOffAttack",
+    "FirstOrderAttack",
+    "GaussianAttack",
+    "PGDAttack",
+    "PolicyKLAttack",
+    "SharedSourceAttack",
+    "UniformAttack",
+    "first_order_xi",
+    "make_attack",
+    "project",
+    "register_attack",
+    "AIRSPACE_POSITION_IDX",
+    "KAPPA_DG",
+    "KAPPA_PSI_DEG",
+    "KAPPA_V",
+    "KAPPA_XY",
+    "airspace_kappa",
+    "ADV_OBS_KEY",
+    "AGENT_MASK_KEY",
+    "CLEAN_OBS_KEY",
+    "CORRUPTED_KEY",
+    "INTRUDER_MASK_KEY",
+    "OBS_KEY",
+    "derived_keys",
+]

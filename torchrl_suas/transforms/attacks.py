@@ -124,6 +124,8 @@ class AttackContext:
         obs_key: where the observation lives in ``tensordict``.
         agent_mask: bool ``[*agent_shape]``, active agents (padded slots False).
         kappa_event: the unmasked kappa, broadcast to one agent's event shape.
+        update_envs: bool ``[*env_shape]``: envs whose attack state may advance (a partial reset
+            recomputes every env but keeps only the reset ones); None: all.
     """
 
     generator: torch.Generator | None = None
@@ -135,6 +137,7 @@ class AttackContext:
     obs_key: NestedKey = OBS_KEY
     agent_mask: torch.Tensor | None = None
     kappa_event: torch.Tensor | None = None
+    update_envs: torch.Tensor | None = None
 
     def agent_shape(self, obs: torch.Tensor) -> torch.Size:
         return obs.shape[: obs.ndim - self.event_dims]
@@ -514,6 +517,7 @@ class DragOffAttack(Attack):
         """Advance the capture process one step; returns the captured agents (flag)."""
         agent_shape = ctx.agent_shape(obs)
         self._ensure_state(agent_shape, obs)
+        old = (self._remaining, self._elapsed, self._direction)
         active = ctx.active(obs)
         self._clear(~active)
         free = (self._remaining == 0) & active
@@ -527,6 +531,12 @@ class DragOffAttack(Attack):
         # this step is the k-th captured step: k = elapsed + 1
         self._elapsed = torch.where(captured, self._elapsed + 1, 0)
         self._remaining = torch.where(captured, self._remaining - 1, 0)
+        if ctx.update_envs is not None:  # keep the state of envs whose step is discarded
+            keep = ~ctx.update_envs.to(obs.device)
+            keep = keep.reshape(*keep.shape, *([1] * (len(agent_shape) - keep.ndim))).expand(agent_shape)
+            self._remaining = torch.where(keep, old[0], self._remaining)
+            self._elapsed = torch.where(keep, old[1], self._elapsed)
+            self._direction = torch.where(keep[..., None], old[2], self._direction)
         return captured
 
     def offset(self, kappa: torch.Tensor, event_dims: int) -> torch.Tensor:
