@@ -221,7 +221,7 @@ def test_corollary1_to_first_order_on_smooth_mlp():
 
 
 # --------------------------------------------------------------------------- pgd against first_order
-def _attention_critic(n: int, m: int):
+def _attention_critic(n: int, m: int, **overrides):
     """The paper's attention critic from torchrl_suas.models, if present."""
     try:
         from torchrl.data import Categorical, Unbounded
@@ -230,7 +230,7 @@ def _attention_critic(n: int, m: int):
     except ImportError:  # pragma: no cover - the models package is written in parallel
         return None
     obs_spec = Unbounded(shape=(n, 1 + m, 6))
-    return make_actor_critic(obs_spec, action_spec=Categorical(3, shape=(n,)), hidden=16)
+    return make_actor_critic(obs_spec, action_spec=Categorical(3, shape=(n,)), hidden=16, **overrides)
 
 
 def test_pgd_drops_value_at_least_as_much_as_first_order():
@@ -280,7 +280,7 @@ def test_policy_kl_beats_uniform_noise_plain_module():
 def test_policy_kl_with_probabilistic_actor():
     """The paper's ProbabilisticActor (get_dist path, reads the intruder mask from the tensordict)."""
     b, n, m = 2, 4, 5
-    ac = _attention_critic(n, m)
+    ac = _attention_critic(n, m, policy_init_scale=1.0)  # a non-uniform initial policy
     if ac is None:  # pragma: no cover
         pytest.skip("torchrl_suas.models not available")
     td = airspace_td(b, n, m, seed=5, pad_last=False)
@@ -291,9 +291,9 @@ def test_policy_kl_with_probabilistic_actor():
     assert ((xi - td[OBS]).abs() <= kappa + box_tolerance(td[OBS], kappa)).all()
     logits = lambda x: ac.policy.get_dist(td.clone().set(OBS, x)).logits  # noqa: E731
     with torch.no_grad():
-        kl = (torch.softmax(logits(td[OBS]), -1) * (torch.log_softmax(logits(td[OBS]), -1)
-                                                    - torch.log_softmax(logits(xi), -1))).sum(-1)
-    assert (kl > 0).all()
+        kl = _kl_of(logits, td[OBS], xi)
+        kl_noise = _kl_of(logits, td[OBS], UniformAttack()(td[OBS], kappa, ctx))
+    assert (kl > 0).all() and kl.mean() > 2 * kl_noise.mean()
     assert all(p.grad is None for p in ac.policy.parameters())
 
 

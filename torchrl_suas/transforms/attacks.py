@@ -89,7 +89,7 @@ def first_order_xi(obs: torch.Tensor, grad: torch.Tensor, kappa: torch.Tensor) -
 
 def _event_view(t: torch.Tensor, event_dims: int) -> torch.Tensor:
     """``[*agent_shape]`` -> ``[*agent_shape, 1, ..., 1]`` to broadcast over one agent's observation."""
-    return t.reshape(*t.shape, *([1] * event_dims))
+    return t.reshape((*t.shape, *([1] * event_dims)))
 
 
 def _rand(shape, like: torch.Tensor, generator: torch.Generator | None) -> torch.Tensor:
@@ -533,7 +533,7 @@ class DragOffAttack(Attack):
         self._remaining = torch.where(captured, self._remaining - 1, 0)
         if ctx.update_envs is not None:  # keep the state of envs whose step is discarded
             keep = ~ctx.update_envs.to(obs.device)
-            keep = keep.reshape(*keep.shape, *([1] * (len(agent_shape) - keep.ndim))).expand(agent_shape)
+            keep = keep.reshape((*keep.shape, *([1] * (len(agent_shape) - keep.ndim)))).expand(agent_shape)
             self._remaining = torch.where(keep, old[0], self._remaining)
             self._elapsed = torch.where(keep, old[1], self._elapsed)
             self._direction = torch.where(keep[..., None], old[2], self._direction)
@@ -567,7 +567,7 @@ class DragOffAttack(Attack):
             self._clear(torch.ones_like(self._remaining, dtype=torch.bool))
             return
         env_mask = env_mask.to(self._remaining.device)
-        view = env_mask.reshape(*env_mask.shape, *([1] * (self._remaining.ndim - env_mask.ndim)))
+        view = env_mask.reshape((*env_mask.shape, *([1] * (self._remaining.ndim - env_mask.ndim))))
         self._clear(view.expand(self._remaining.shape))
 
     def release(self, agent_mask):

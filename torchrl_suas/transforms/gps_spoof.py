@@ -57,7 +57,7 @@ def _prefix_mask(mask: torch.Tensor, obs_shape: torch.Size, min_dims: int, name:
             f"{name}: shape {list(mask.shape)} is not a prefix of the observation shape "
             f"{list(obs_shape)} covering the agent dims {list(obs_shape[:min_dims])}"
         )
-    return mask.reshape(*mask.shape, *([1] * (len(obs_shape) - mask.ndim)))
+    return mask.reshape((*mask.shape, *([1] * (len(obs_shape) - mask.ndim))))
 
 
 class GPSSpoofTransform(Transform):
@@ -233,7 +233,7 @@ class GPSSpoofTransform(Transform):
     def _prob_view(self, batch_size: torch.Size, agent_ndim: int, like: torch.Tensor) -> torch.Tensor:
         r = self._corruption_prob
         self._check_prob_shape(r, batch_size)
-        return r.to(like.device, like.dtype).reshape(*r.shape, *([1] * (agent_ndim - r.ndim)))
+        return r.to(like.device, like.dtype).reshape((*r.shape, *([1] * (agent_ndim - r.ndim))))
 
     # ------------------------------------------------------------------ masks and shapes
     def _event_dims(self, tensordict: TensorDictBase, obs: torch.Tensor) -> int:

@@ -1,0 +1,161 @@
+"""Cost of the first-order adversary (Theorem 1) against k-step PGD, and the transform's overhead.
+
+1. Time per batch of ``first_order`` (one critic gradient, ``eq:nominal_teacher_adv_state``) and of
+   ``pgd`` (k = 10 projected sign-gradient steps, the iterative inner loop the paper avoids) on a
+   critic over about 10^4 aircraft observations ``[B, N, 1+m, 6]``. Target: first-order >= 8x cheaper.
+2. If ``torchrl_suas.envs.AirspaceEnv`` exists: rollout throughput (under ``no_grad``, as in a
+   collector) with and without ``GPSSpoofTransform``. Target overhead <= 30%.
+
+Usage: ``python bench/attack_cost.py [--aircraft 10000] [--device cpu] [--repeats 5]``.
+This is a script, not a test; a quick run takes well under a minute on CPU.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import torch
+from tensordict import TensorDict
+from torch import nn
+
+from torchrl_suas.transforms import AttackContext, FirstOrderAttack, GPSSpoofTransform, PGDAttack, airspace_kappa
+
+OBS, IMASK, VALUE = ("agents", "observation"), ("agents", "intruder_mask"), ("agents", "state_value")
+
+
+class MLPCritic(nn.Module):
+    """Fallback critic over one [1+m, 6] observation (used if torchrl_suas.models is absent)."""
+
+    def __init__(self, m: int, hidden: int = 64):
+        super().__init__()
+        self.net = nn.Sequential(nn.Linear((1 + m) * 6, hidden), nn.LeakyReLU(), nn.Linear(hidden, hidden),
+                                 nn.LeakyReLU(), nn.Linear(hidden, 1))
+
+    def forward(self, obs):
+        return self.net(obs.flatten(-2) / 1000.0)
+
+
+def make_critic(n: int, m: int, hidden: int, device):
+    """``(critic, value_key, description)``: the paper's attention critic if available."""
+    try:
+        from torchrl.data import Categorical, Unbounded
+
+        from torchrl_suas.models import make_actor_critic
+
+        ac = make_actor_critic(Unbounded(shape=(n, 1 + m, 6)), action_spec=Categorical(3, shape=(n,)),
+                               hidden=hidden, device=device)
+        return ac.critic.requires_grad_(False), VALUE, f"attention critic (torchrl_suas.models, hidden={hidden})"
+    except ImportError:
+        return MLPCritic(m, hidden).to(device).requires_grad_(False), None, f"MLP critic (hidden={hidden})"
+
+
+def synthetic_batch(b: int, n: int, m: int, device, seed: int = 0) -> TensorDict:
+    g = torch.Generator().manual_seed(seed)
+    scale = torch.tensor([5000.0, 5000.0, 3.14, 20.0, 8000.0, 2.57])
+    obs = (torch.rand(b, n, 1 + m, 6, generator=g) * 2 - 1) * scale
+    obs[..., 1:, :2] /= 10.0  # intruder rows: relative positions within ~500 m
+    imask = torch.rand(b, n, 1 + m, generator=g) > 0.3
+    imask[..., 0] = True
+    agents = TensorDict({"observation": obs * imask[..., None], "intruder_mask": imask}, batch_size=[b, n])
+    return TensorDict({"agents": agents}, batch_size=[b]).to(device)
+
+
+def sync(device) -> None:
+    if torch.device(device).type == "cuda":
+        torch.cuda.synchronize()
+
+
+def time_call(fn, repeats: int, device) -> float:
+    """Median seconds per call after one warm-up call."""
+    fn()
+    sync(device)
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        sync(device)
+        times.append(time.perf_counter() - t0)
+    return sorted(times)[len(times) // 2]
+
+
+def bench_attacks(args) -> None:
+    n, m = args.slots, 5
+    b = max(1, args.aircraft // n)
+    critic, value_key, desc = make_critic(n, m, args.hidden, args.device)
+    td = synthetic_batch(b, n, m, args.device)
+    kappa = torch.where(td[IMASK][..., None], airspace_kappa().to(args.device), 0.0)
+    ctx = AttackContext(generator=torch.Generator(device=args.device).manual_seed(0), event_dims=2,
+                        critic=critic, value_key=value_key, tensordict=td, obs_key=OBS)
+    obs = td[OBS]
+    fo, pgd = FirstOrderAttack(), PGDAttack(steps=args.pgd_steps)
+    with torch.no_grad():  # as inside a collector
+        t_fo = time_call(lambda: fo(obs, kappa, ctx), args.repeats, args.device)
+        t_pgd = time_call(lambda: pgd(obs, kappa, ctx), args.repeats, args.device)
+    print(f"[attack cost] {desc}; batch {b} x {n} = {b * n} aircraft, obs [{b}, {n}, {1 + m}, 6], "
+          f"device {args.device}, torch threads {torch.get_num_threads()}")
+    print(f"  first_order: {1e3 * t_fo:8.2f} ms/batch")
+    print(f"  pgd (k={args.pgd_steps}): {1e3 * t_pgd:8.2f} ms/batch")
+    ratio = t_pgd / t_fo
+    print(f"  ratio pgd / first_order = {ratio:.2f}x (target >= 8x: {'met' if ratio >= 8 else 'NOT met'})")
+
+
+def bench_rollout(args) -> None:
+    try:
+        from torchrl.envs import TransformedEnv
+
+        from torchrl_suas.envs import AirspaceEnv, NoControlPolicy, ScenarioConfig
+        from torchrl_suas.models import make_actor_critic
+    except ImportError as err:
+        print(f"[rollout overhead] skipped: {err}")
+        return
+
+    def make_env():
+        return AirspaceEnv(ScenarioConfig(horizon=10_000), batch_size=[args.env_batch], device=args.device, seed=0)
+
+    base = make_env()
+    ac = make_actor_critic(base, hidden=args.hidden, device=args.device)
+    warm = args.warmup_steps
+
+    def throughput(env, policy) -> float:
+        with torch.no_grad():
+            td = env.rollout(warm, policy=policy, break_when_any_done=False)  # fill the airspace
+            td = td[..., -1]["next"].clone()
+            sync(args.device)
+            t0 = time.perf_counter()
+            env.rollout(args.rollout_steps, policy=policy, tensordict=td, auto_reset=False,
+                        break_when_any_done=False)
+            sync(args.device)
+        return args.rollout_steps * args.env_batch / (time.perf_counter() - t0)
+
+    for policy_name, policy in (("hold policy", NoControlPolicy()), ("attention policy", ac.policy)):
+        plain = throughput(make_env(), policy)
+        spoof = throughput(TransformedEnv(make_env(), GPSSpoofTransform(ac.critic, corruption_prob=0.25, seed=0)),
+                           policy)
+        overhead = plain / spoof - 1.0
+        print(f"[rollout overhead] AirspaceEnv B={args.env_batch}, N={base.n_slots}, {policy_name}: "
+              f"{plain:,.0f} env-steps/s without, {spoof:,.0f} with GPSSpoofTransform(first_order); "
+              f"overhead {100 * overhead:.1f}% (target <= 30%: {'met' if overhead <= 0.30 else 'NOT met'})")
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--aircraft", type=int, default=10_000, help="aircraft observations per batch")
+    p.add_argument("--slots", type=int, default=100, help="aircraft slots N per airspace in the batch")
+    p.add_argument("--hidden", type=int, default=64)
+    p.add_argument("--pgd-steps", type=int, default=10)
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--device", default="cpu")
+    p.add_argument("--env-batch", type=int, default=16)
+    p.add_argument("--warmup-steps", type=int, default=200, help="steps to fill the airspace before timing")
+    p.add_argument("--rollout-steps", type=int, default=100)
+    p.add_argument("--skip-rollout", action="store_true")
+    args = p.parse_args()
+    torch.manual_seed(0)
+    bench_attacks(args)
+    if not args.skip_rollout:
+        bench_rollout(args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,134 @@
+"""One config system for every recipe: OmegaConf structured configs with Hydra-style overrides.
+
+Each recipe declares a dataclass schema; :func:`parse_config` merges ``key=value`` overrides (the
+Hydra command-line grammar, e.g. ``episodes=20 env.horizon=500 corruption_probs=[0,0.5]``) into it.
+A typo, a wrong type or a bad value raises :class:`ConfigError` naming the key *before* any work
+starts. The scenario section ``env`` holds :class:`~torchrl_suas.envs.ScenarioConfig` overrides and is
+validated by constructing it. The schemas are also registered in Hydra's ``ConfigStore`` so users can
+compose them with ``@hydra.main`` in their own scripts.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
+
+from torchrl_suas.envs import ScenarioConfig
+
+
+class ConfigError(ValueError):
+    """A recipe config is invalid (unknown key, wrong type or out-of-range value)."""
+
+
+@dataclass
+class LoggerConfig:
+    """torchrl loggers: ``csv`` (default), ``wandb`` (offline by default: no network needed) or ``none``."""
+
+    backend: str = "csv"
+    project: str = "torchrl-suas"
+    wandb_mode: str = "offline"
+
+    def __post_init__(self):
+        check(self.backend in ("csv", "wandb", "none"), "logger.backend", "one of csv, wandb, none", self.backend)
+        check(self.wandb_mode in ("offline", "online", "disabled"), "logger.wandb_mode",
+              "one of offline, online, disabled", self.wandb_mode)
+
+
+@dataclass
+class RecipeConfig:
+    """Fields every recipe has."""
+
+    run_dir: str = ""  # empty: outputs/<recipe>/<timestamp>
+    seed: int = 0
+    device: str = "cpu"
+    threads: int = 0  # torch intra-op threads; 0 keeps torch's default
+    progress: bool = True
+    env: dict = field(default_factory=dict)  # ScenarioConfig overrides
+    logger: LoggerConfig = field(default_factory=LoggerConfig)
+
+    def __post_init__(self):
+        check(self.threads >= 0, "threads", ">= 0", self.threads)
+        scenario(self)  # validates env.*
+
+    def scenario(self) -> ScenarioConfig:
+        return scenario(self)
+
+
+def check(cond: bool, key: str, allowed: str, value) -> None:
+    """Raise :class:`ConfigError` ``"<key>: must be <allowed>, got <value>"`` unless ``cond``."""
+    if not cond:
+        raise ConfigError(f"{key}: must be {allowed}, got {value!r}")
+
+
+def scenario(cfg: RecipeConfig) -> ScenarioConfig:
+    """Build the :class:`ScenarioConfig` of ``cfg.env``; unknown fields and bad values are ConfigErrors."""
+    env = dict(cfg.env)
+    valid = {f.name for f in dataclasses.fields(ScenarioConfig) if f.name != "network"}
+    unknown = sorted(set(env) - valid)
+    if unknown:
+        raise ConfigError(f"env.{unknown[0]}: unknown scenario field; valid fields: {', '.join(sorted(valid))}")
+    if isinstance(env.get("arrival_rate"), list):
+        env["arrival_rate"] = tuple(env["arrival_rate"])
+    try:
+        return ScenarioConfig(**env)
+    except ValueError as err:
+        raise ConfigError(str(err).replace("ScenarioConfig.", "env.")) from None
+
+
+def parse_config(schema: type, overrides: list[str] | tuple[str, ...] = ()):
+    """Merge Hydra-style ``key=value`` overrides into ``schema`` and return a validated instance."""
+    base = OmegaConf.structured(schema)
+    bad = [o for o in overrides if "=" not in o]
+    if bad:
+        raise ConfigError(f"override {bad[0]!r}: expected key=value (e.g. episodes=20)")
+    try:
+        merged = OmegaConf.merge(base, OmegaConf.from_dotlist(list(overrides)))
+        return OmegaConf.to_object(merged)
+    except OmegaConfBaseException as err:
+        key = getattr(err, "full_key", None) or "config"
+        raise ConfigError(f"{key}: {_first_line(err)}") from None
+
+
+def to_yaml(cfg) -> str:
+    return OmegaConf.to_yaml(OmegaConf.structured(cfg))
+
+
+def to_dict(cfg) -> dict[str, Any]:
+    return OmegaConf.to_container(OmegaConf.structured(cfg), resolve=True)
+
+
+def save_resolved(cfg, run_dir: Path) -> Path:
+    """Write the resolved config to ``<run_dir>/config.yaml`` (every output folder holds one)."""
+    path = Path(run_dir) / "config.yaml"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(to_yaml(cfg))
+    return path
+
+
+def load_resolved(path: Path, schema: type):
+    """Read a ``config.yaml`` written by :func:`save_resolved` back into ``schema``."""
+    try:
+        loaded: DictConfig = OmegaConf.load(path)
+        return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(schema), loaded))
+    except OmegaConfBaseException as err:
+        raise ConfigError(f"{path}: {_first_line(err)}") from None
+
+
+def _first_line(err: Exception) -> str:
+    return str(err).strip().splitlines()[0]
+
+
+def register_configs() -> None:
+    """Register every recipe schema in Hydra's ConfigStore (``torchrl_suas/<name>``)."""
+    from hydra.core.config_store import ConfigStore
+
+    from torchrl_suas.recipes.registry import RECIPES
+
+    store = ConfigStore.instance()
+    for name, recipe in RECIPES.items():
+        store.store(group="torchrl_suas", name=name, node=recipe.schema)

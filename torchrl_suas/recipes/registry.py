@@ -1,0 +1,29 @@
+"""Name -> recipe (schema + entry point). Recipes are imported lazily, so the CLI starts fast."""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Recipe:
+    module: str
+    schema_name: str
+    summary: str
+
+    def load(self):
+        mod = importlib.import_module(self.module)
+        return getattr(mod, self.schema_name), mod.run
+
+    @property
+    def schema(self):
+        return self.load()[0]
+
+
+RECIPES = {
+    "evaluate": Recipe("torchrl_suas.recipes.evaluate", "EvalConfig",
+                       "safety metrics of policies over a grid of corruption rates R (Fig. 3)"),
+    "train": Recipe("torchrl_suas.recipes.train", "TrainConfig",
+                    "phase 1: PPO training of the nominal teacher (R = 0)"),
+}
