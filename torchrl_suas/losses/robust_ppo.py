@@ -1,0 +1,161 @@
+"""``RobustClipPPOLoss``: ``ClipPPOLoss`` plus the paper's invariance and teacher-anchor KL terms.
+
+``eq:full_actor_loss`` / ``eq:total_loss``::
+
+    L_total = L_clip + c_V L_V - c_H H(pi_theta) + lambda_inv L_inv + lambda_anchor L_anchor
+
+with (KL directions exactly as written in the paper)
+
+- ``eq:inv_kl``:    ``L_inv    = E_t[ KL( pi_theta(.|S_t)    || pi_theta(.|Xi_t^FO) ) ]``
+- ``eq:anchor_kl``: ``L_anchor = E_t[ KL( pi_theta_bar(.|S_t) || pi_theta(.|S_t) ) ]``
+
+where ``S_t`` is the clean observation, ``Xi_t^FO`` the first-order adversarial one (both written by
+:class:`~torchrl_suas.transforms.GPSSpoofTransform`) and ``pi_theta_bar`` the frozen teacher actor.
+``L_clip`` and the value loss ``L_V`` (``eq:robust_value_loss``) are ``ClipPPOLoss``'s, computed on the
+*observed* (possibly corrupted) observation, as in the paper.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+from tensordict.nn import TensorDictModuleBase
+from tensordict.utils import NestedKey
+from torch import distributions as D
+from torchrl.objectives import ClipPPOLoss
+
+from torchrl_suas.transforms.keys import ADV_OBS_KEY, CLEAN_OBS_KEY, OBS_KEY
+
+__all__ = ["RobustClipPPOLoss"]
+
+
+class RobustClipPPOLoss(ClipPPOLoss):
+    """Clipped PPO with the KL invariance (``eq:inv_kl``) and anchor (``eq:anchor_kl``) regularisers.
+
+    Args:
+        actor_network: the trained actor ``pi_theta`` (a probabilistic TorchRL actor).
+        critic_network: the trained critic ``V_phi``.
+        teacher_actor: the frozen teacher ``pi_theta_bar`` (any probabilistic actor reading the same
+            observation key; ``None`` only if ``lambda_anchor == 0``). A copy of its weights is held
+            as buffers: it is not in ``loss.parameters()``, gets no gradient, moves with ``.to()``.
+        lambda_inv, lambda_anchor: the weights of ``eq:full_actor_loss`` (paper: 0.01 each). Stored as
+            buffers, so torchrl's schedulers can change them in place like the other coefficients.
+        inv_grad_through_clean: let the gradient of ``L_inv`` flow through ``pi_theta(.|S)`` as well
+            as ``pi_theta(.|Xi)``. Default ``True``: ``eq:inv_kl`` is a function of theta through both
+            arguments, so this is the exact gradient of ``eq:total_loss``; the anchor term is what keeps
+            the clean decision near the teacher. ``False`` detaches the clean side (a TRADES/SA-PPO style
+            target: only the decision on ``Xi`` is pulled towards the decision on ``S``); that update is
+            a semi-gradient, not the gradient of any loss, and is offered for ablations.
+        **kwargs: every ``ClipPPOLoss`` argument (``clip_epsilon``, ``entropy_coeff``, ...).
+
+    Keys (``set_keys``): ``observation`` (what the actor reads, the observed ``tilde S``),
+    ``observation_clean`` (``S``) and ``observation_adv`` (``Xi``), defaulting to the keys
+    ``GPSSpoofTransform`` writes, plus every ``ClipPPOLoss`` key.
+
+    Output: ``ClipPPOLoss``'s entries plus ``loss_inv`` (``lambda_inv * L_inv``), ``loss_anchor``
+    (``lambda_anchor * L_anchor``) and the raw masked means ``kl_inv`` and ``kl_anchor``, so the sum of
+    the ``loss_*`` entries is ``eq:total_loss``. Every mean honours the loss mask (``loss_mask_key``).
+    """
+
+    @dataclass
+    class _AcceptedKeys(ClipPPOLoss._AcceptedKeys):
+        observation: NestedKey = OBS_KEY
+        observation_clean: NestedKey = CLEAN_OBS_KEY
+        observation_adv: NestedKey = ADV_OBS_KEY
+
+    default_keys = _AcceptedKeys
+    tensor_keys: _AcceptedKeys
+    _schedulable_buffers = ClipPPOLoss._schedulable_buffers | {"lambda_inv", "lambda_anchor"}
+
+    def __init__(self, actor_network, critic_network=None, teacher_actor: TensorDictModuleBase | None = None, *,
+                 lambda_inv: float = 0.01, lambda_anchor: float = 0.01, inv_grad_through_clean: bool = True,
+                 **kwargs):
+        for name, value in (("lambda_inv", lambda_inv), ("lambda_anchor", lambda_anchor)):
+            if not (float(value) >= 0.0):
+                raise ValueError(f"{name}: must be >= 0 (a weight of eq:full_actor_loss), got {value!r}")
+        if teacher_actor is None and float(lambda_anchor) > 0:
+            raise ValueError("teacher_actor: required when lambda_anchor > 0 (eq:anchor_kl needs pi_theta_bar)")
+        super().__init__(actor_network, critic_network, **kwargs)
+        self.register_buffer("lambda_inv", torch.tensor(float(lambda_inv)))
+        self.register_buffer("lambda_anchor", torch.tensor(float(lambda_anchor)))
+        self.inv_grad_through_clean = inv_grad_through_clean
+        self._init_teacher(teacher_actor)
+
+    def _init_teacher(self, teacher_actor) -> None:
+        """Hold the teacher's weights as buffers and its module as an unregistered meta shell."""
+        if teacher_actor is None:
+            self.teacher_params = None
+            object.__setattr__(self, "_teacher_shell", None)
+            return
+        params = TensorDict.from_module(teacher_actor).detach().clone()
+        # a plain TensorDict attribute is not registered: keep the leaves as named buffers instead
+        self._teacher_buffer_names = []
+        for i, (key, value) in enumerate(params.items(True, True)):
+            name = f"_teacher_{i}"
+            self.register_buffer(name, value)
+            self._teacher_buffer_names.append((key, name))
+        shell = copy.deepcopy(teacher_actor).to("meta")
+        object.__setattr__(self, "_teacher_shell", shell)
+
+    def _teacher_params(self) -> TensorDict:
+        td = TensorDict({})
+        for key, name in self._teacher_buffer_names:
+            td.set(key, getattr(self, name))
+        return td
+
+    # ------------------------------------------------------------------ distributions
+    def _dist_at(self, tensordict: TensorDictBase, obs_key: NestedKey, teacher: bool = False) -> D.Distribution:
+        """The actor's (or teacher's) action distribution with the observation read from ``obs_key``."""
+        module = self._teacher_shell if teacher else self.actor_network
+        params = self._teacher_params() if teacher else self.actor_network_params
+        obs = tensordict.get(obs_key, None)
+        if obs is None:
+            raise KeyError(f"RobustClipPPOLoss: {obs_key!r} not in the batch (is GPSSpoofTransform on the env?)")
+        td = tensordict.select(*module.in_keys, strict=False).clone(False)
+        td.set(self.tensor_keys.observation, obs)
+        with params.to_module(module):
+            return module.get_dist(td)
+
+    def _masked_mean(self, value: torch.Tensor, tensordict: TensorDictBase) -> torch.Tensor:
+        return self._reduce_loss(value.unsqueeze(-1), tensordict).squeeze(-1)
+
+    @staticmethod
+    def _kl(p: D.Distribution, q: D.Distribution, name: str) -> torch.Tensor:
+        try:
+            return D.kl_divergence(p, q)
+        except NotImplementedError:
+            raise TypeError(f"{name}: torch.distributions.kl_divergence is not implemented for "
+                            f"{type(p).__name__} || {type(q).__name__}") from None
+
+    def kl_terms(self, tensordict: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """Per-sample ``KL(pi(.|S) || pi(.|Xi))`` and ``KL(pi_bar(.|S) || pi(.|S))`` (None: no teacher)."""
+        keys = self.tensor_keys
+        clean = self._dist_at(tensordict, keys.observation_clean)
+        adv = self._dist_at(tensordict, keys.observation_adv)
+        if self.inv_grad_through_clean:
+            clean_target = clean
+        else:
+            with torch.no_grad():
+                clean_target = self._dist_at(tensordict, keys.observation_clean)
+        kl_inv = self._kl(clean_target, adv, "L_inv")
+        kl_anchor = None
+        if self._teacher_shell is not None:
+            with torch.no_grad():
+                teacher = self._dist_at(tensordict, keys.observation_clean, teacher=True)
+            kl_anchor = self._kl(teacher, clean, "L_anchor")
+        return kl_inv, kl_anchor
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        td_out = super().forward(tensordict)
+        kl_inv, kl_anchor = self.kl_terms(tensordict)
+        mean_inv = self._masked_mean(kl_inv, tensordict)
+        td_out.set("loss_inv", self.lambda_inv * mean_inv)
+        td_out.set("kl_inv", mean_inv.detach())
+        if kl_anchor is not None:
+            mean_anchor = self._masked_mean(kl_anchor, tensordict)
+            td_out.set("loss_anchor", self.lambda_anchor * mean_anchor)
+            td_out.set("kl_anchor", mean_anchor.detach())
+        return td_out
