@@ -3,8 +3,8 @@
 1. Time per batch of ``first_order`` (one critic gradient, ``eq:nominal_teacher_adv_state``) and of
    ``pgd`` (k = 10 projected sign-gradient steps, the iterative inner loop the paper avoids) on a
    critic over about 10^4 aircraft observations ``[B, N, 1+m, 6]``. Target: first-order >= 8x cheaper.
-2. If ``torchrl_suas.envs.AirspaceEnv`` exists: rollout throughput (under ``no_grad``, as in a
-   collector) with and without ``GPSSpoofTransform``. Target overhead <= 30%.
+2. If ``torchrl_suas.envs.AirspaceEnv`` exists: time per env step (policy + step, under ``no_grad`` as
+   in a collector) with and without ``GPSSpoofTransform``. Target overhead <= 30%.
 
 Usage: ``python bench/attack_cost.py [--aircraft 10000] [--device cpu] [--repeats 5]``.
 This is a script, not a test; a quick run takes well under a minute on CPU.
@@ -101,6 +101,11 @@ def bench_attacks(args) -> None:
 
 
 def bench_rollout(args) -> None:
+    """Median time per env step (policy + step) with and without the transform, on one warmed airspace.
+
+    The same base env is stepped alternately bare and through ``GPSSpoofTransform`` in short blocks,
+    so both see the same traffic density and the same load from other processes.
+    """
     try:
         from torchrl.envs import TransformedEnv
 
@@ -109,33 +114,30 @@ def bench_rollout(args) -> None:
     except ImportError as err:
         print(f"[rollout overhead] skipped: {err}")
         return
-
-    def make_env():
-        return AirspaceEnv(ScenarioConfig(horizon=10_000), batch_size=[args.env_batch], device=args.device, seed=0)
-
-    base = make_env()
+    base = AirspaceEnv(ScenarioConfig(horizon=100_000), batch_size=[args.env_batch], device=args.device, seed=0)
     ac = make_actor_critic(base, hidden=args.hidden, device=args.device)
-    warm = args.warmup_steps
-
-    def throughput(env, policy) -> float:
-        with torch.no_grad():
-            td = env.rollout(warm, policy=policy, break_when_any_done=False)  # fill the airspace
-            td = td[..., -1]["next"].clone()
-            sync(args.device)
-            t0 = time.perf_counter()
-            env.rollout(args.rollout_steps, policy=policy, tensordict=td, auto_reset=False,
-                        break_when_any_done=False)
-            sync(args.device)
-        return args.rollout_steps * args.env_batch / (time.perf_counter() - t0)
-
+    teacher = make_actor_critic(base, hidden=args.hidden, device=args.device).critic
+    with torch.no_grad():  # fill the airspace with the cheap hold policy
+        td = base.rollout(args.warmup_steps, policy=NoControlPolicy(), break_when_any_done=False)[..., -1]
+        td = td["next"].clone()
+    active = td["agents", "mask"].float().mean().item()
+    spoof = TransformedEnv(base, GPSSpoofTransform(teacher, corruption_prob=0.25, seed=0))
     for policy_name, policy in (("hold policy", NoControlPolicy()), ("attention policy", ac.policy)):
-        plain = throughput(make_env(), policy)
-        spoof = throughput(TransformedEnv(make_env(), GPSSpoofTransform(ac.critic, corruption_prob=0.25, seed=0)),
-                           policy)
-        overhead = plain / spoof - 1.0
-        print(f"[rollout overhead] AirspaceEnv B={args.env_batch}, N={base.n_slots}, {policy_name}: "
-              f"{plain:,.0f} env-steps/s without, {spoof:,.0f} with GPSSpoofTransform(first_order); "
-              f"overhead {100 * overhead:.1f}% (target <= 30%: {'met' if overhead <= 0.30 else 'NOT met'})")
+        times = {"plain": [], "spoof": []}
+        with torch.no_grad():  # as in a collector
+            for _ in range(args.blocks):
+                for name, env in (("plain", base), ("spoof", spoof)):
+                    for _ in range(args.block_steps):
+                        t0 = time.perf_counter()
+                        _, td = env.step_and_maybe_reset(policy(td))
+                        sync(args.device)
+                        times[name].append(time.perf_counter() - t0)
+        med = {k: sorted(v)[len(v) // 2] for k, v in times.items()}
+        overhead = med["spoof"] / med["plain"] - 1.0
+        print(f"[rollout overhead] AirspaceEnv B={args.env_batch}, N={base.n_slots} ({100 * active:.0f}% slots "
+              f"active), {policy_name}: {1e3 * med['plain']:.2f} ms/step without, {1e3 * med['spoof']:.2f} "
+              f"with GPSSpoofTransform(first_order, attention teacher); overhead {100 * overhead:.0f}% "
+              f"(target <= 30%: {'met' if overhead <= 0.30 else 'NOT met'})")
 
 
 def main() -> None:
@@ -147,8 +149,9 @@ def main() -> None:
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--device", default="cpu")
     p.add_argument("--env-batch", type=int, default=16)
-    p.add_argument("--warmup-steps", type=int, default=200, help="steps to fill the airspace before timing")
-    p.add_argument("--rollout-steps", type=int, default=100)
+    p.add_argument("--warmup-steps", type=int, default=600, help="steps to fill the airspace before timing")
+    p.add_argument("--blocks", type=int, default=4)
+    p.add_argument("--block-steps", type=int, default=10)
     p.add_argument("--skip-rollout", action="store_true")
     args = p.parse_args()
     torch.manual_seed(0)

@@ -319,9 +319,12 @@ def test_teacher_frozen_and_graph_free():
     teacher = td_critic()
     env = spoofed(teacher=teacher)
     env.train()
-    assert not teacher.training  # kept in eval mode
+    frozen = env.transform.teacher
+    assert frozen is not teacher and not frozen.training  # a frozen copy, kept in eval mode
+    assert all(p.requires_grad for p in teacher.parameters())  # the caller's module is untouched
     data = env.rollout(3, policy=fixed_policy)
-    assert all(not p.requires_grad and p.grad is None for p in teacher.parameters())
+    assert all(not p.requires_grad and p.grad is None for p in frozen.parameters())
+    assert all(p.grad is None for p in teacher.parameters())
     for key in (OBS_KEY, ADV_OBS_KEY, CLEAN_OBS_KEY):
         assert data["next", key].grad_fn is None and not data["next", key].requires_grad
     assert "teacher.module.net.0.weight" in env.transform.state_dict()
@@ -421,3 +424,29 @@ def test_airspace_env_persistent_attacks(attack):
     nxt = env.rollout(25)["next"]
     assert within_box(nxt, airspace_kappa())
     assert not nxt[CORRUPTED_KEY].squeeze(-1)[~nxt[MASK]].any()
+
+
+def test_compaction_and_adv_for_all_options():
+    """Running the attack only on the agents that need Xi gives the same Xi as the full batch."""
+    teacher = td_critic()
+    full = spoofed(prob=0.5, teacher=teacher, compact=False).rollout(3, policy=fixed_policy)["next"]
+    compact = spoofed(prob=0.5, teacher=teacher).rollout(3, policy=fixed_policy)["next"]
+    assert torch.equal(full[ADV_OBS_KEY], compact[ADV_OBS_KEY]) and torch.equal(full[OBS_KEY], compact[OBS_KEY])
+    lazy = spoofed(prob=0.5, teacher=teacher, adv_for_all=False).rollout(3, policy=fixed_policy)["next"]
+    flags = lazy[CORRUPTED_KEY].squeeze(-1)
+    assert torch.equal(lazy[CORRUPTED_KEY], full[CORRUPTED_KEY]) and flags.any()
+    assert torch.equal(lazy[ADV_OBS_KEY][flags], full[ADV_OBS_KEY][flags])
+    assert torch.equal(lazy[ADV_OBS_KEY][~flags], lazy[CLEAN_OBS_KEY][~flags])
+
+
+def test_adversarial_observation_on_stored_batch_matches_rollout():
+    """Xi recomputed in one batched call on collected data equals the per-step Xi, flags untouched."""
+    env = spoofed(prob=0.5)
+    data = env.rollout(4, policy=fixed_policy)
+    nxt = data["next"]
+    before = nxt.clone()
+    xi = env.transform.adversarial_observation(nxt)
+    # first_order is deterministic; a batched matmul may flip the sign of a ~0 gradient entry, rarely
+    assert (xi == nxt[ADV_OBS_KEY]).float().mean() > 0.99
+    assert not torch.equal(xi, nxt[CLEAN_OBS_KEY])
+    assert (nxt == before).all()

@@ -26,4 +26,6 @@ RECIPES = {
                        "safety metrics of policies over a grid of corruption rates R (Fig. 3)"),
     "train": Recipe("torchrl_suas.recipes.train", "TrainConfig",
                     "phase 1: PPO training of the nominal teacher (R = 0)"),
+    "robust": Recipe("torchrl_suas.recipes.robust", "RobustConfig",
+                     "phase 2: robust PPO under R-contamination with the KL terms (Algorithm 1)"),
 }

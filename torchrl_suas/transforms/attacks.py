@@ -19,7 +19,8 @@ name                      attack
 Whom the attacker differentiates: :class:`FirstOrderAttack` and :class:`PGDAttack` use the transform's
 frozen teacher critic by default (the paper's setting) or any ``critic=`` given to them (e.g. the
 evaluated policy's own critic, white-box); :class:`PolicyKLAttack` differentiates the ``policy=`` it is
-given (the evaluated actor, white-box).
+given (the evaluated actor, white-box). White-box targets are held by reference and never frozen:
+the gradient is taken with respect to the observation only, so their ``.grad`` stays untouched.
 
 An attack is an ``nn.Module`` with three hooks (see :class:`Attack`): :meth:`Attack.corruption` draws
 which agents are corrupted this step (iid ``Bernoulli(R)`` per agent, ``eq:r_contam``, unless the
@@ -194,6 +195,12 @@ class Attack(nn.Module):
         return f"name={self.name!r}"
 
 
+def _hold(attack: nn.Module, name: str, target) -> None:
+    """Keep a white-box target by reference, not as a submodule: the transform (and the env holding
+    it) then never changes its train/eval mode, its device or its ``state_dict``; it stays the caller's."""
+    object.__setattr__(attack, name, target)
+
+
 class _CriticAttack(Attack):
     """An attack that differentiates a value function (the teacher unless ``critic`` is given)."""
 
@@ -201,7 +208,7 @@ class _CriticAttack(Attack):
 
     def __init__(self, critic: Callable | None = None, value_key: NestedKey | None = None):
         super().__init__()
-        self.critic = critic
+        _hold(self, "critic", critic)
         self.value_key = value_key
 
     def _value_fn(self, obs: torch.Tensor, ctx: AttackContext) -> Callable[[torch.Tensor], torch.Tensor]:
@@ -344,7 +351,7 @@ class PolicyKLAttack(Attack):
         super().__init__()
         if policy is None or not callable(policy):
             raise ValueError("policy_kl attack: policy= must be a module returning logits or a distribution")
-        self.policy = policy
+        _hold(self, "policy", policy)
         self.step_size = _check_steps(steps, step_size)
         self.steps, self.random_start, self.keep_best = steps, bool(random_start), bool(keep_best)
         self.logits_key = logits_key

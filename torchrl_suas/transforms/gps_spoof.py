@@ -15,10 +15,11 @@ other attacks come from :mod:`torchrl_suas.transforms.attacks`.
 
 from __future__ import annotations
 
+import copy
 from typing import Sequence
 
 import torch
-from tensordict import TensorDictBase
+from tensordict import TensorDict, TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 from tensordict.utils import NestedKey, unravel_key
 from torch import nn
@@ -82,9 +83,11 @@ class GPSSpoofTransform(Transform):
     Args:
         teacher: the frozen critic ``V_teacher`` differentiated by gradient attacks: an ``nn.Module``
             on the observation tensor, or a ``TensorDictModule`` (e.g. a TorchRL critic with in keys
-            ``[observation, intruder_mask]``), read at ``value_key``. Its parameters are frozen
-            (``requires_grad_(False)``) and it is kept in eval mode. ``None`` for attacks that need
-            no critic (or that hold their own).
+            ``[observation, intruder_mask]``), read at ``value_key``. The transform keeps a frozen
+            *copy* (``bar phi``: ``requires_grad_(False)``, eval mode) at ``transform.teacher``, so a
+            critic that shares an encoder with a policy being trained is never frozen by accident;
+            load new teacher weights with ``transform.teacher.load_state_dict``. ``None`` for
+            attacks that need no critic (or that hold their own, e.g. a white-box ``critic=``).
         kappa: the bound of ``eq:uncertainty_set`` in the observation's physical units, broadcastable
             to one agent's observation. Default: :func:`~torchrl_suas.transforms.airspace_kappa`,
             ``[60 m, 60 m, 5 deg, 2 m/s, 60 m, 0]`` per feature ``[x, y, psi, v, d_g, u_-]`` (Section
@@ -107,6 +110,12 @@ class GPSSpoofTransform(Transform):
         event_dims: trailing dims of one agent's observation (default: inferred from the
             tensordict, the observation's dims beyond its group's batch dims).
         check_finite: raise on NaN/inf observations (default True).
+        adv_for_all: compute ``Xi`` for every active agent (default, what the robust loss needs) or,
+            if False, only for the corrupted ones (cheaper, e.g. for evaluation; ``adv_key`` then
+            equals ``S`` for the others).
+        compact: run a stateless attack only on the agents that need ``Xi`` (active, or corrupted),
+            gathered into one ``[K, *event]`` batch, when some are not needed (padded slots). Valid for
+            per-agent models; a TensorDictModule target then sees only the observation group's entries.
 
     Examples:
         >>> env = TransformedEnv(AirspaceEnv(batch_size=[4]), GPSSpoofTransform(critic, corruption_prob=0.25))
@@ -132,6 +141,8 @@ class GPSSpoofTransform(Transform):
         generator: torch.Generator | None = None,
         event_dims: int | None = None,
         check_finite: bool = True,
+        adv_for_all: bool = True,
+        compact: bool = True,
     ):
         observation_key = unravel_key(observation_key)
         derived = derived_keys(observation_key)
@@ -148,6 +159,7 @@ class GPSSpoofTransform(Transform):
             raise ValueError(f"event_dims: must be an int >= 1, got {event_dims!r}")
         self.event_dims = event_dims
         self.check_finite = bool(check_finite)
+        self.adv_for_all, self.compact = bool(adv_for_all), bool(compact)
         self.register_buffer("kappa", as_kappa(airspace_kappa() if kappa is None else kappa), persistent=False)
         self.register_buffer("_corruption_prob", _check_prob(corruption_prob), persistent=False)
         self.teacher, self.value_key = self._init_teacher(teacher, value_key)
@@ -173,7 +185,7 @@ class GPSSpoofTransform(Transform):
                     f"teacher: the TensorDictModule reads {in_keys}, not the observation key {self.observation_key!r}"
                 )
             value_key = default_value_key(teacher) if value_key is None else unravel_key(value_key)
-        return freeze(teacher), value_key
+        return freeze(copy.deepcopy(teacher)), value_key
 
     def _init_rng(self, seed, generator) -> None:
         if seed is not None and generator is not None:
@@ -267,13 +279,9 @@ class GPSSpoofTransform(Transform):
         return _prefix_mask(mask, obs.shape, agent_ndim, f"entry mask {self.entry_mask_key!r}")
 
     # ------------------------------------------------------------------ core
-    def _spoof(self, td: TensorDictBase, source: torch.Tensor | None = None,
-               update_envs: torch.Tensor | None = None) -> TensorDictBase:
-        """Write the observed, clean and adversarial observations and the flag into ``td``."""
-        obs = td.get(self.observation_key, None) if source is None else source
+    def _prepare(self, td: TensorDictBase, obs: torch.Tensor | None, update_envs=None):
+        """Checks, the masked kappa and the attack context: ``(kappa, active, ctx)``."""
         if obs is None:
-            if self.missing_tolerance:
-                return td
             raise KeyError(f"{type(self).__name__}: observation {self.observation_key!r} not found in {td}")
         if self.attack.needs_grad:
             check_grad_available(f"GPSSpoofTransform(attack={self.attack.name!r})")
@@ -293,15 +301,60 @@ class GPSSpoofTransform(Transform):
             critic=self.teacher, value_key=self.value_key, tensordict=td, obs_key=self.observation_key,
             agent_mask=active, kappa_event=kappa_event, update_envs=update_envs,
         )
-        prob = self._prob_view(td.batch_size, agent_ndim, obs)
+        return kappa, active, ctx
+
+    def _spoof(self, td: TensorDictBase, source: torch.Tensor | None = None,
+               update_envs: torch.Tensor | None = None) -> TensorDictBase:
+        """``eq:r_contam``: write the observed, clean and adversarial observations and the flag into ``td``."""
+        obs = td.get(self.observation_key, None) if source is None else source
+        if obs is None and self.missing_tolerance:
+            return td
+        kappa, active, ctx = self._prepare(td, obs, update_envs)
+        prob = self._prob_view(td.batch_size, active.ndim, obs)
         corrupted = self.attack.corruption(prob, obs, kappa, ctx) & active
-        xi = project(self.attack(obs, kappa, ctx), obs, kappa).detach()
-        observed = torch.where(_event_view(corrupted, event_dims), xi, obs)
+        xi = self._attack(td, obs, kappa, ctx, active if self.adv_for_all else corrupted)
+        observed = torch.where(_event_view(corrupted, ctx.event_dims), xi, obs)
         td.set(self.clean_key, obs.detach().clone())
         td.set(self.adv_key, xi)
         td.set(self.observation_key, observed)
         td.set(self.corrupted_key, corrupted.unsqueeze(-1))
         return td
+
+    def adversarial_observation(self, tensordict: TensorDictBase) -> torch.Tensor:
+        """``Xi`` for every active agent of stored data, e.g. a whole collected batch at loss time.
+
+        Computed from the clean key when present (else the observation key) in one batched call;
+        nothing is drawn and ``tensordict`` is not modified. Stateless attacks only. With
+        ``adv_for_all=False`` in the env, this is the cheap way to get ``Xi`` for the robust loss.
+        """
+        if self.attack.stateful:
+            raise RuntimeError(f"attack {self.attack.name!r} is stateful: use it inside an env, not on stored data")
+        obs = tensordict.get(self.clean_key, None)
+        obs = tensordict.get(self.observation_key, None) if obs is None else obs
+        kappa, active, ctx = self._prepare(tensordict, obs)
+        return self._attack(tensordict, obs, kappa, ctx, active)
+
+    def _attack(self, td, obs, kappa, ctx: AttackContext, need: torch.Tensor) -> torch.Tensor:
+        """``Xi`` (projected, detached) where ``need``, ``S`` elsewhere; compacted when possible."""
+        group = group_of(self.observation_key)
+        node = td.get(group) if group else td
+        everyone = bool(need.all())
+        compactable = self.compact and not self.attack.stateful and need.ndim >= 1 and node.batch_size == need.shape
+        if everyone or not compactable:
+            xi = project(self.attack(obs, kappa, ctx), obs, kappa).detach()
+            return xi if everyone else torch.where(_event_view(need, ctx.event_dims), xi, obs)
+        xi = obs.detach().clone()
+        if not bool(need.any()):
+            return xi
+        sub = node[need]
+        if group:
+            sub = TensorDict({group: sub}, batch_size=sub.batch_size, device=sub.device)
+        obs_c, kappa_c = obs[need], kappa[need]
+        ctx_c = AttackContext(generator=ctx.generator, event_dims=ctx.event_dims, env_dims=0,
+                              critic=ctx.critic, value_key=ctx.value_key, tensordict=sub,
+                              obs_key=self.observation_key, kappa_event=ctx.kappa_event)
+        xi[need] = project(self.attack(obs_c, kappa_c, ctx_c), obs_c, kappa_c).detach()
+        return xi
 
     def _release_done(self, td: TensorDictBase) -> None:
         if not self.attack.stateful or self.agent_done_key is None:
