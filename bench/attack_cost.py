@@ -121,23 +121,33 @@ def bench_rollout(args) -> None:
         td = base.rollout(args.warmup_steps, policy=NoControlPolicy(), break_when_any_done=False)[..., -1]
         td = td["next"].clone()
     active = td["agents", "mask"].float().mean().item()
-    spoof = TransformedEnv(base, GPSSpoofTransform(teacher, corruption_prob=0.25, seed=0))
+    variants = {
+        "plain": base,
+        "uniform (bookkeeping only)": TransformedEnv(base, GPSSpoofTransform(None, corruption_prob=0.25,
+                                                                             attack="uniform", seed=0)),
+        "first_order": TransformedEnv(base, GPSSpoofTransform(teacher, corruption_prob=0.25, seed=0)),
+        "first_order, adv_for_all=False": TransformedEnv(
+            base, GPSSpoofTransform(teacher, corruption_prob=0.25, seed=0, adv_for_all=False)),
+    }
+    print(f"[rollout overhead] AirspaceEnv B={args.env_batch}, N={base.n_slots} ({100 * active:.0f}% slots "
+          f"active), R = 0.25, attention teacher; median ms per step (policy + env step, no_grad)")
     for policy_name, policy in (("hold policy", NoControlPolicy()), ("attention policy", ac.policy)):
-        times = {"plain": [], "spoof": []}
+        times = {name: [] for name in variants}
         with torch.no_grad():  # as in a collector
             for _ in range(args.blocks):
-                for name, env in (("plain", base), ("spoof", spoof)):
+                for name, env in variants.items():
                     for _ in range(args.block_steps):
                         t0 = time.perf_counter()
                         _, td = env.step_and_maybe_reset(policy(td))
                         sync(args.device)
                         times[name].append(time.perf_counter() - t0)
         med = {k: sorted(v)[len(v) // 2] for k, v in times.items()}
-        overhead = med["spoof"] / med["plain"] - 1.0
-        print(f"[rollout overhead] AirspaceEnv B={args.env_batch}, N={base.n_slots} ({100 * active:.0f}% slots "
-              f"active), {policy_name}: {1e3 * med['plain']:.2f} ms/step without, {1e3 * med['spoof']:.2f} "
-              f"with GPSSpoofTransform(first_order, attention teacher); overhead {100 * overhead:.0f}% "
-              f"(target <= 30%: {'met' if overhead <= 0.30 else 'NOT met'})")
+        parts = [f"plain {1e3 * med['plain']:.2f}"]
+        for name in list(variants)[1:]:
+            overhead = med[name] / med["plain"] - 1.0
+            target = f", target <= 30% {'met' if overhead <= 0.30 else 'NOT met'}" if name == "first_order" else ""
+            parts.append(f"{name} {1e3 * med[name]:.2f} ({100 * overhead:+.0f}%{target})")
+        print(f"  {policy_name}: " + "; ".join(parts))
 
 
 def main() -> None:
@@ -152,8 +162,12 @@ def main() -> None:
     p.add_argument("--warmup-steps", type=int, default=600, help="steps to fill the airspace before timing")
     p.add_argument("--blocks", type=int, default=4)
     p.add_argument("--block-steps", type=int, default=10)
+    p.add_argument("--threads", type=int, default=1,
+                   help="torch CPU threads (default 1: on a shared machine, oversubscribed intra-op "
+                        "threads make every op several times slower)")
     p.add_argument("--skip-rollout", action="store_true")
     args = p.parse_args()
+    torch.set_num_threads(args.threads)
     torch.manual_seed(0)
     bench_attacks(args)
     if not args.skip_rollout:

@@ -450,3 +450,17 @@ def test_adversarial_observation_on_stored_batch_matches_rollout():
     assert (xi == nxt[ADV_OBS_KEY]).float().mean() > 0.99
     assert not torch.equal(xi, nxt[CLEAN_OBS_KEY])
     assert (nxt == before).all()
+
+
+def test_white_box_policy_kl_target_is_held_by_reference():
+    """policy_kl against the evaluated policy: not frozen, mode unchanged, not in the env's state_dict."""
+    from torchrl_suas.transforms import make_attack
+
+    policy = nn.Sequential(nn.Flatten(-2), nn.Linear(18, 3))
+    env = spoofed(prob=1.0, teacher=None, attack=make_attack("policy_kl", policy=policy, steps=3))
+    policy.train()
+    env.eval()
+    data = env.rollout(2, policy=fixed_policy)["next"]
+    assert policy.training and all(p.requires_grad and p.grad is None for p in policy.parameters())
+    assert not any("policy" in k for k in env.transform.state_dict())
+    assert within_box(data, airspace_kappa()) and not torch.equal(data[OBS_KEY], data[CLEAN_OBS_KEY])

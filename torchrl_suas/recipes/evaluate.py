@@ -38,6 +38,7 @@ SUMMARY_METRICS = ("nmac_events", "min_separation", "nmac_time", "los_events", "
 @dataclass
 class EvalConfig(RecipeConfig):
     policies: list = field(default_factory=lambda: ["no_control"])
+    labels: list = field(default_factory=list)  # display names (default: the policy strings)
     episodes: int = 100
     corruption_probs: list = field(default_factory=lambda: [0.0])
     attack: str = "first_order"
@@ -56,6 +57,8 @@ class EvalConfig(RecipeConfig):
               "corruption_probs", "a non-empty list of values in [0, 1]", self.corruption_probs)
         check(self.attack_target in ATTACK_TARGETS, "attack_target", f"one of {ATTACK_TARGETS}", self.attack_target)
         check(self.max_batch >= 1, "max_batch", ">= 1", self.max_batch)
+        check(not self.labels or len(self.labels) == len(self.policies), "labels",
+              f"empty or one label per policy ({len(self.policies)})", self.labels)
         for p in self.policies:
             check(p in BASELINES or Path(str(p)).is_file() or _is_shipped(str(p)), "policies",
                   f"baseline names {BASELINES}, shipped policy names or existing checkpoint files", p)
@@ -112,7 +115,8 @@ def _attack_transform(cfg: EvalConfig, model, env: AirspaceEnv, probs: torch.Ten
             raise ValueError("attack_target=policy_actor: the policy has no actor network (a baseline?)")
         kwargs["policy"] = model.policy
     attack = make_attack(cfg.attack, **kwargs) if kwargs else cfg.attack
-    return GPSSpoofTransform(critic, corruption_prob=probs, attack=attack, seed=seed)
+    # evaluation needs Xi only where an agent is corrupted (adv_for_all=False: ~R of the cost)
+    return GPSSpoofTransform(critic, corruption_prob=probs, attack=attack, seed=seed, adv_for_all=False)
 
 
 def _run_batch(cfg: EvalConfig, name: str, probs: torch.Tensor, seed: int, device) -> dict[str, torch.Tensor]:
@@ -131,7 +135,7 @@ def _run_batch(cfg: EvalConfig, name: str, probs: torch.Tensor, seed: int, devic
     return {k: metrics.get(k).cpu() for k in METRIC_NAMES}
 
 
-def evaluate_policy(cfg: EvalConfig, name: str, device, progress=None) -> list[dict]:
+def evaluate_policy(cfg: EvalConfig, name: str, device, progress=None, label: str | None = None) -> list[dict]:
     """Per-episode rows for one policy over the whole R grid (batched ``max_batch`` at a time)."""
     grid = [float(r) for r in cfg.corruption_probs]
     pairs = [(r, e) for r in grid for e in range(cfg.episodes)]
@@ -141,7 +145,7 @@ def evaluate_policy(cfg: EvalConfig, name: str, device, progress=None) -> list[d
         probs = torch.tensor([r for r, _ in chunk])
         metrics = _run_batch(cfg, name, probs, seed=cfg.eval_seed + start, device=device)
         for i, (r, e) in enumerate(chunk):
-            rows.append({"policy": name, "R": r, "episode": e, **{k: float(v[i]) for k, v in metrics.items()}})
+            rows.append({"policy": label or name, "R": r, "episode": e, **{k: float(v[i]) for k, v in metrics.items()}})
         if progress is not None:
             progress.update(len(chunk))
     return rows
@@ -219,9 +223,9 @@ def run(cfg: EvalConfig) -> dict:
 
     rows: list[dict] = []
     with tqdm(total=total, desc="evaluate (episodes)", disable=not cfg.progress) as bar:
-        for name in cfg.policies:
-            bar.set_postfix_str(str(name))
-            rows += evaluate_policy(cfg, str(name), device, progress=bar)
+        for name, label in zip(cfg.policies, cfg.labels or cfg.policies):
+            bar.set_postfix_str(str(label))
+            rows += evaluate_policy(cfg, str(name), device, progress=bar, label=str(label))
     summary = summarise(rows)
     _write_csv(run_dir / "episodes.csv", rows)
     (run_dir / "episodes.json").write_text(json.dumps(rows, indent=1))

@@ -105,7 +105,8 @@ class GPSSpoofTransform(Transform):
         value_key: out key of a TensorDictModule teacher (default: an out key ending in
             ``"state_value"``, else its last out key).
         seed: seed of the transform's own ``torch.Generator`` (one per device, each seeded with it);
-            same seed, same corruption on CPU. Default: drawn from torch's global RNG.
+            same seed, same corruption on CPU. Default: drawn from torch's global RNG. Give each
+            worker of a multi-process collector its own seed, or their corruption draws coincide.
         generator: use this generator instead (on its device); exclusive with ``seed``.
         event_dims: trailing dims of one agent's observation (default: inferred from the
             tensordict, the observation's dims beyond its group's batch dims).
@@ -113,7 +114,7 @@ class GPSSpoofTransform(Transform):
         adv_for_all: compute ``Xi`` for every active agent (default, what the robust loss needs) or,
             if False, only for the corrupted ones (cheaper, e.g. for evaluation; ``adv_key`` then
             equals ``S`` for the others).
-        compact: run a stateless attack only on the agents that need ``Xi`` (active, or corrupted),
+        compact: run a gradient attack only on the agents that need ``Xi`` (active, or corrupted),
             gathered into one ``[K, *event]`` batch, when some are not needed (padded slots). Valid for
             per-agent models; a TensorDictModule target then sees only the observation group's entries.
 
@@ -205,7 +206,9 @@ class GPSSpoofTransform(Transform):
 
     def _generator(self, device: torch.device) -> torch.Generator:
         device = torch.device(device)
-        key = str(device) if device.type != "cuda" or device.index is not None else f"cuda:{torch.cuda.current_device()}"
+        if device.type == "cuda" and device.index is None:
+            device = torch.device("cuda", torch.cuda.current_device())
+        key = str(device)
         gen = self._generators.get(key)
         if gen is None:
             gen = self._generators[key] = torch.Generator(device=device).manual_seed(self._seed)
@@ -283,6 +286,9 @@ class GPSSpoofTransform(Transform):
         """Checks, the masked kappa and the attack context: ``(kappa, active, ctx)``."""
         if obs is None:
             raise KeyError(f"{type(self).__name__}: observation {self.observation_key!r} not found in {td}")
+        if not obs.is_floating_point():
+            raise TypeError(f"GPSSpoofTransform: observation {self.observation_key!r} must be floating point, "
+                            f"got {obs.dtype}")
         if self.attack.needs_grad:
             check_grad_available(f"GPSSpoofTransform(attack={self.attack.name!r})")
         if self.check_finite and not torch.isfinite(obs).all():
@@ -339,14 +345,16 @@ class GPSSpoofTransform(Transform):
         group = group_of(self.observation_key)
         node = td.get(group) if group else td
         everyone = bool(need.all())
-        compactable = self.compact and not self.attack.stateful and need.ndim >= 1 and node.batch_size == need.shape
+        compactable = (self.compact and self.attack.needs_grad and not self.attack.stateful
+                       and need.ndim >= 1 and node.batch_size == need.shape)
         if everyone or not compactable:
             xi = project(self.attack(obs, kappa, ctx), obs, kappa).detach()
             return xi if everyone else torch.where(_event_view(need, ctx.event_dims), xi, obs)
         xi = obs.detach().clone()
         if not bool(need.any()):
             return xi
-        sub = node[need]
+        sub = node.exclude(self.clean_key[-1] if group else self.clean_key,
+                           self.adv_key[-1] if group else self.adv_key)[need]
         if group:
             sub = TensorDict({group: sub}, batch_size=sub.batch_size, device=sub.device)
         obs_c, kappa_c = obs[need], kappa[need]
@@ -405,7 +413,8 @@ class GPSSpoofTransform(Transform):
         group_shape = (observation_spec[group] if group else observation_spec).shape
         event_dims = self.event_dims if self.event_dims is not None else len(obs_spec.shape) - len(group_shape)
         if event_dims < 1:
-            raise ValueError(f"observation {self.observation_key!r}: no event dims in spec shape {list(obs_spec.shape)}")
+            raise ValueError(f"observation {self.observation_key!r}: no event dims in spec shape "
+                             f"{list(obs_spec.shape)}")
         agent_shape = obs_spec.shape[: len(obs_spec.shape) - event_dims]
         check_kappa_event(self.kappa, obs_spec.shape[len(agent_shape):])
         self._check_prob_shape(self._corruption_prob, observation_spec.shape)

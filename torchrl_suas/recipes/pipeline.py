@@ -1,0 +1,101 @@
+"""Stages shared by the ``ablate`` and ``reproduce`` recipes: training runs and evaluation sweeps.
+
+Every function runs one restartable stage (:func:`torchrl_suas.recipes.stages.run_stage`) in its
+own folder and returns the stage record. Training stages resume from the folder's latest checkpoint
+when a previous attempt was interrupted.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+from torchrl_suas.recipes.config import parse_config, to_dict
+from torchrl_suas.recipes.stages import run_stage
+
+#: The ablation variants of the paper's Fig. 5: (lambda_inv, lambda_anchor) overrides of the robust
+#: recipe ("full" is the robust policy itself).
+VARIANTS: dict[str, dict[str, float]] = {
+    "full": {},
+    "inv_only": {"lambda_anchor": 0.0},
+    "anchor_only": {"lambda_inv": 0.0},
+    "neither": {"lambda_inv": 0.0, "lambda_anchor": 0.0},
+}
+
+#: Fields that do not change a stage's outputs (excluded from its hash).
+_VOLATILE = ("run_dir", "resume", "progress", "threads", "logger", "device")
+
+
+def _overrides(values: dict[str, Any], prefix: str = "") -> list[str]:
+    out = []
+    for key, value in values.items():
+        if isinstance(value, dict):
+            out += _overrides(value, f"{prefix}{key}.")
+        elif isinstance(value, (list, tuple)):
+            out.append(f"{prefix}{key}=[{','.join(str(v) for v in value)}]")
+        else:
+            out.append(f"{prefix}{key}={value}")
+    return out
+
+
+def _spec(cfg) -> dict:
+    return {k: v for k, v in to_dict(cfg).items() if k not in _VOLATILE}
+
+
+def training_stage(name: str, recipe: str, folder: Path, settings: dict[str, Any], common: dict[str, Any],
+                   log=print) -> dict:
+    """Train (or resume, or skip) one policy with recipe ``train`` or ``robust`` in ``folder``."""
+    if recipe == "train":
+        from torchrl_suas.recipes.train import TrainConfig as schema
+        from torchrl_suas.recipes.train import run
+    else:
+        from torchrl_suas.recipes.robust import RobustConfig as schema
+        from torchrl_suas.recipes.robust import run
+    folder = Path(folder)
+    overrides = _overrides({**settings, **common}) + [f"run_dir={folder}"]
+    cfg = parse_config(schema, overrides)
+    spec = {"recipe": recipe, **_spec(cfg)}
+
+    def go():
+        summary = _resume_or_start(folder, schema, overrides, cfg, run, log)
+        return {"checkpoint": str(folder / "checkpoints" / "final.pt"),
+                "agent_transitions": summary["agent_transitions"], "iterations": summary["iteration"],
+                "agent_transitions_per_s": summary["agent_transitions_per_s"],
+                "command": "torchrl-suas " + recipe + " " + " ".join(overrides)}
+
+    return run_stage(name, folder, spec, go, log=log)
+
+
+def _resume_or_start(folder: Path, schema, overrides, cfg, run, log):
+    """Resume from ``folder``'s latest checkpoint; a checkpoint of another config is moved aside."""
+    from torchrl_suas.recipes.checkpoint import CheckpointError
+
+    latest = folder / "checkpoints" / "latest.pt"
+    if latest.is_file():
+        try:
+            return run(parse_config(schema, overrides + [f"resume={latest}"]))
+        except CheckpointError as err:
+            stale = folder.with_name(f"{folder.name}.stale-{int(time.time())}")
+            log(f"cannot resume {latest} ({str(err).splitlines()[0]}); moving it to {stale} and starting afresh")
+            folder.rename(stale)
+    return run(cfg)
+
+
+def evaluation_stage(name: str, folder: Path, policies: dict[str, str], teacher: str, settings: dict[str, Any],
+                     common: dict[str, Any], log=print) -> dict:
+    """Evaluate ``policies`` (label -> checkpoint or baseline name) over the R grid in ``folder``."""
+    from torchrl_suas.recipes.evaluate import EvalConfig, run
+
+    folder = Path(folder)
+    overrides = _overrides({**settings, **common}) + [
+        f"run_dir={folder}", f"policies=[{','.join(policies.values())}]", f"labels=[{','.join(policies)}]",
+        f"teacher={teacher}"]
+    cfg = parse_config(EvalConfig, overrides)
+
+    def go():
+        out = run(cfg)
+        return {"summary_csv": str(folder / "summary.csv"), "episodes_csv": str(folder / "episodes.csv"),
+                "command": "torchrl-suas evaluate " + " ".join(overrides), "summary": out["summary"]}
+
+    return run_stage(name, folder, {"recipe": "evaluate", **_spec(cfg)}, go, log=log)

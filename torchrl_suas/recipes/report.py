@@ -1,0 +1,178 @@
+"""Figures, results tables and ``report.md`` of a reproduction (paper Figs. 1, 3, 4, 5)."""
+
+from __future__ import annotations
+
+import csv
+import math
+import platform
+from pathlib import Path
+
+import torch
+
+from torchrl_suas.recipes.evaluate import SUMMARY_METRICS, plot_safety_vs_r
+
+TABLE_METRICS = ("nmac_events", "min_separation", "nmac_time", "completed_flights", "mean_delay")
+PAPER_CLAIMS = (
+    "near-zero NMACs for the robust policy up to R ~ 0.35 (nominal: up to R ~ 0.25)",
+    "at R = 0.95: about 18 NMACs per episode for the nominal policy against about 5 for the robust one",
+    "comparable safety of both policies at R = 0",
+)
+
+
+def combine_seeds(per_seed: list[list[dict]]) -> list[dict]:
+    """One summary over seeds: with one seed, the per-episode mean ± std; with several, mean ± std
+    across the seeds' means (``seeds`` records how many)."""
+    if len(per_seed) == 1:
+        return [dict(s, seeds=1) for s in per_seed[0]]
+    groups: dict[tuple, list[dict]] = {}
+    for summary in per_seed:
+        for s in summary:
+            groups.setdefault((s["policy"], s["R"]), []).append(s)
+    out = []
+    for (policy, r), items in groups.items():
+        entry = {"policy": policy, "R": r, "episodes": sum(i["episodes"] for i in items), "seeds": len(items)}
+        for k in SUMMARY_METRICS:
+            x = torch.tensor([i[f"{k}_mean"] for i in items], dtype=torch.float64)
+            x = x[torch.isfinite(x)]
+            entry[f"{k}_mean"] = float(x.mean()) if x.numel() else math.nan
+            entry[f"{k}_std"] = float(x.std(unbiased=False)) if x.numel() else math.nan
+            entry[f"{k}_sem"] = float(x.std() / math.sqrt(x.numel())) if x.numel() > 1 else math.nan
+        out.append(entry)
+    return out
+
+
+def results_table(summary: list[dict], metrics=TABLE_METRICS) -> str:
+    """Markdown table, one row per policy and R, each metric as mean ± std."""
+    lines = ["| policy | R | " + " | ".join(metrics) + " |", "|---|---|" + "---|" * len(metrics)]
+    for s in sorted(summary, key=lambda s: (s["policy"], s["R"])):
+        lines.append(f"| {s['policy']} | {s['R']:.2f} | "
+                     + " | ".join(f"{s[f'{m}_mean']:.2f} ± {s[f'{m}_std']:.2f}" for m in metrics) + " |")
+    return "\n".join(lines)
+
+
+def write_results_csv(summary: list[dict], path: Path) -> None:
+    keys = ["policy", "R", "episodes", "seeds"] + [f"{m}_{s}" for m in SUMMARY_METRICS for s in ("mean", "std", "sem")]
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(sorted(summary, key=lambda s: (s["policy"], s["R"])))
+
+
+def figure_1(path: Path, scenario) -> Path:
+    from torchrl_suas.envs.render import route_map
+
+    fig = route_map(scenario)
+    fig.savefig(path, dpi=120)
+    return path
+
+
+def figure_3(summary: list[dict], path: Path) -> Path:
+    subset = [s for s in summary if s["policy"] in ("nominal", "robust")]
+    return plot_safety_vs_r(subset, path, title="Fig. 3: nominal vs robust under first-order GPS corruption")
+
+
+def figure_5(summary: list[dict], path: Path) -> Path:
+    names = {"robust": "full", "inv_only": "inv_only", "anchor_only": "anchor_only", "neither": "neither"}
+    subset = [dict(s, policy=names[s["policy"]]) for s in summary if s["policy"] in names]
+    return plot_safety_vs_r(subset, path, title="Fig. 5: ablation of the invariance and anchor terms")
+
+
+def figure_4(policy_ckpt: str, teacher_ckpt: str, scenario, path: Path, corruption_prob=0.35, steps=600,
+             seed=4) -> Path:
+    """A traffic snapshot under ``policy_ckpt`` at ``R = corruption_prob`` (first-order, teacher critic)."""
+    from torchrl.envs import TransformedEnv
+    from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
+
+    from torchrl_suas.envs import AirspaceEnv
+    from torchrl_suas.envs.render import render_airspace
+    from torchrl_suas.recipes.policies import load_actor_critic
+    from torchrl_suas.transforms import GPSSpoofTransform
+
+    base = AirspaceEnv(scenario, batch_size=[1], seed=seed)
+    policy = load_actor_critic(policy_ckpt, base).policy
+    teacher = load_actor_critic(teacher_ckpt, base).critic
+    env = TransformedEnv(base, GPSSpoofTransform(teacher, corruption_prob=corruption_prob, seed=seed))
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        td = env.reset()
+        for _ in range(min(steps, scenario.horizon - 1)):
+            td = step_mdp(env.step(policy(td)), exclude_action=False)
+    fig = render_airspace(base, 0, title=f"Fig. 4: robust policy at R = {corruption_prob} "
+                                         f"(t = {int(base.time[0])} s, {int(base.active[0].sum())} aircraft)")
+    fig.savefig(path, dpi=120)
+    return path
+
+
+def _closest(summary, policy, r):
+    rows = [s for s in summary if s["policy"] == policy]
+    return min(rows, key=lambda s: abs(s["R"] - r)) if rows else None
+
+
+def claims_section(summary: list[dict]) -> str:
+    """Our numbers next to the paper's published claims, stated plainly."""
+    lines = ["| claim (paper) | ours |", "|---|---|"]
+    robust_low = [s for s in summary if s["policy"] == "robust" and s["R"] <= 0.35 + 1e-9]
+    nominal_low = [s for s in summary if s["policy"] == "nominal" and s["R"] <= 0.25 + 1e-9]
+    if robust_low:
+        worst = max(robust_low, key=lambda s: s["nmac_events_mean"])
+        nom = max(nominal_low, key=lambda s: s["nmac_events_mean"]) if nominal_low else None
+        ours = (f"robust: at most {worst['nmac_events_mean']:.2f} NMAC/episode for R <= 0.35 (worst at R = "
+                f"{worst['R']:.2f})" + (f"; nominal: at most {nom['nmac_events_mean']:.2f} for R <= 0.25" if nom else ""))
+        lines.append(f"| {PAPER_CLAIMS[0]} | {ours} |")
+    nom95, rob95 = _closest(summary, "nominal", 0.95), _closest(summary, "robust", 0.95)
+    if nom95 and rob95:
+        lines.append(f"| {PAPER_CLAIMS[1]} | at R = {nom95['R']:.2f}: nominal {nom95['nmac_events_mean']:.2f}, "
+                     f"robust {rob95['nmac_events_mean']:.2f} NMAC/episode |")
+    nom0, rob0 = _closest(summary, "nominal", 0.0), _closest(summary, "robust", 0.0)
+    if nom0 and rob0:
+        lines.append(f"| {PAPER_CLAIMS[2]} | at R = 0: nominal {nom0['nmac_events_mean']:.2f} ± "
+                     f"{nom0['nmac_events_std']:.2f}, robust {rob0['nmac_events_mean']:.2f} ± "
+                     f"{rob0['nmac_events_std']:.2f} NMAC/episode |")
+    return "\n".join(lines)
+
+
+def versions() -> str:
+    import tensordict
+    import torchrl
+
+    return (f"python {platform.python_version()}, torch {torch.__version__}, torchrl {torchrl.__version__}, "
+            f"tensordict {tensordict.__version__}, {platform.machine()} with {torch.get_num_threads()} threads")
+
+
+def write_report(run_dir: Path, summary: list[dict], stages: list[dict], config_yaml: str, command: str,
+                 figures: dict[str, Path]) -> Path:
+    """``report.md``: figures, tables, config, commands, versions, wall-clock per stage, paper claims."""
+    rel = {k: Path(v).relative_to(run_dir) for k, v in figures.items()}
+    stage_rows = "\n".join(
+        f"| {s['stage']} | {s['wall_s']:.0f} | `{s['result'].get('command', '')}` |" for s in stages)
+    text = f"""# torchrl-suas reproduction report
+
+Command: `{command}`
+
+Versions: {versions()}
+
+## Figures
+
+""" + "\n".join(f"![{k}]({v})" for k, v in rel.items()) + f"""
+
+## Results (mean ± std; {'across seeds' if summary and summary[0].get('seeds', 1) > 1 else 'across episodes'})
+
+{results_table(summary)}
+
+## The paper's claims and ours
+
+{claims_section(summary)}
+
+## Stages (wall-clock seconds on this machine, when each stage ran)
+
+| stage | wall-clock [s] | command |
+|---|---|---|
+{stage_rows}
+
+## Resolved config
+
+```yaml
+{config_yaml}```
+"""
+    path = run_dir / "report.md"
+    path.write_text(text)
+    return path

@@ -1,0 +1,144 @@
+"""``torchrl-suas reproduce preset=<quick|paper>``: the paper's experiments end to end, restartable.
+
+Stages, per training seed, each in its own folder under the run folder and skipped when its
+outputs exist and match its config hash (:mod:`torchrl_suas.recipes.stages`):
+
+1. ``seed<k>/nominal``: phase 1, the nominal teacher (``train`` recipe);
+2. ``seed<k>/robust``: phase 2, Algorithm 1 (``robust`` recipe, teacher = stage 1);
+3. ``seed<k>/<variant>``: the ablations ``inv_only``, ``anchor_only``, ``neither`` (``full`` is
+   stage 2, not trained again);
+4. ``seed<k>/eval``: the evaluation sweep of all five policies over the R grid, attacked by the
+   first-order adversary of the nominal teacher's critic;
+5. figures (Figs. 1, 3, 4, 5), ``results.csv`` / ``results.md`` and ``report.md`` in the run folder.
+
+Running the same command again after an interruption continues where it stopped: finished stages
+are skipped and an interrupted training resumes from its latest checkpoint.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from torchrl_suas.recipes.common import prepare_run
+from torchrl_suas.recipes.config import RecipeConfig, check, to_yaml
+from torchrl_suas.recipes.pipeline import VARIANTS, evaluation_stage, training_stage
+
+PAPER_GRID = [round(0.05 * i, 2) for i in range(21)]
+PRESETS = {
+    # a smoke run: minutes on 2 cores; its numbers are not the paper's
+    "quick": dict(seeds=[0], total_agent_transitions=4000, episodes=3, corruption_probs=[0.0, 0.5, 1.0],
+                  train={"num_envs": 4, "rollout_steps": 50}, train_env={"horizon": 200}),
+    # the paper's budgets (Section IV): 2e6 agent-transitions per phase, 100 episodes per R, R grid step 0.05
+    "paper": dict(seeds=[0, 1, 2], total_agent_transitions=2_000_000, episodes=100, corruption_probs=PAPER_GRID,
+                  train={}, train_env={}),
+}
+POLICIES = ("nominal", "robust", "inv_only", "anchor_only", "neither")
+
+
+@dataclass
+class ReproduceConfig(RecipeConfig):
+    """Schema of ``reproduce``. Empty / zero fields take the preset's value.
+
+    preset: quick | paper. seeds: training seeds. total_agent_transitions: budget per training.
+    episodes, corruption_probs: the evaluation sweep. train: extra overrides of every training stage
+    (e.g. ``train.num_envs=32``); train_env: scenario overrides for training only (evaluation always
+    uses ``env``, the paper scenario by default). variants: ablations to train besides ``full``.
+    """
+
+    preset: str = "quick"
+    seeds: list = field(default_factory=list)
+    total_agent_transitions: int = 0
+    episodes: int = 0
+    corruption_probs: list = field(default_factory=list)
+    train: dict = field(default_factory=dict)
+    train_env: dict = field(default_factory=dict)
+    variants: list = field(default_factory=lambda: ["inv_only", "anchor_only", "neither"])
+
+    def __post_init__(self):
+        super().__post_init__()
+        check(self.preset in PRESETS, "preset", f"one of {sorted(PRESETS)}", self.preset)
+        check(all(v in VARIANTS and v != "full" for v in self.variants), "variants",
+              f"a subset of {[v for v in VARIANTS if v != 'full']}", self.variants)
+        check(self.total_agent_transitions >= 0, "total_agent_transitions", ">= 0 (0: the preset's)",
+              self.total_agent_transitions)
+        check(self.episodes >= 0, "episodes", ">= 0 (0: the preset's)", self.episodes)
+
+    def resolved(self, name: str):
+        """A field's value, or the preset's when the field is empty / zero."""
+        value = getattr(self, name)
+        return value if value else PRESETS[self.preset][name]
+
+
+def _log(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def run_seed(cfg, root: Path, seed: int, teacher: str = "", full: str = "",
+             policies: tuple[str, ...] = POLICIES) -> list[dict]:
+    """Stages 1-4 for one training seed; returns their records (the last is the evaluation).
+
+    ``teacher`` / ``full``: existing checkpoints to use instead of training the nominal / robust
+    policy (the ``ablate`` recipe). ``policies``: which trained policies the sweep evaluates.
+    """
+    folder = root / f"seed{seed}"
+    preset = PRESETS[cfg.preset]
+    common = {"seed": seed, "total_agent_transitions": cfg.resolved("total_agent_transitions"),
+              "device": cfg.device, "threads": cfg.threads, "progress": cfg.progress,
+              "logger": {"backend": cfg.logger.backend},
+              "env": {**cfg.env, **preset["train_env"], **cfg.train_env}, **preset["train"], **cfg.train}
+    records = []
+    if not teacher:
+        records.append(training_stage(f"seed{seed}/nominal", "train", folder / "nominal", {}, common, log=_log))
+        teacher = records[-1]["result"]["checkpoint"]
+    checkpoints = {"nominal": teacher}
+    for variant in ["full", *cfg.variants]:
+        name = "robust" if variant == "full" else variant
+        if variant == "full" and full:
+            checkpoints[name] = full
+            continue
+        rec = training_stage(f"seed{seed}/{name}", "robust", folder / name, {"teacher": teacher, **VARIANTS[variant]},
+                             common, log=_log)
+        records.append(rec)
+        checkpoints[name] = rec["result"]["checkpoint"]
+    sweep = {"episodes": cfg.resolved("episodes"), "corruption_probs": cfg.resolved("corruption_probs"),
+             "attack": "first_order", "attack_target": "teacher"}
+    eval_common = {"device": cfg.device, "threads": cfg.threads, "progress": cfg.progress, "env": dict(cfg.env),
+                   "eval_seed": 20_000 + 1000 * seed}
+    evaluated = {k: v for k, v in checkpoints.items() if k in policies}
+    records.append(evaluation_stage(f"seed{seed}/eval", folder / "eval", evaluated, teacher, sweep, eval_common,
+                                    log=_log))
+    return records, checkpoints
+
+
+def run(cfg: ReproduceConfig) -> dict:
+    from torchrl_suas.recipes import report
+
+    if not cfg.run_dir:  # a fixed folder, so that the same command continues an interrupted run
+        cfg.run_dir = str(Path("outputs") / f"reproduce-{cfg.preset}")
+    root = prepare_run(cfg, "reproduce")
+    stages, summaries, first = [], [], None
+    for seed in cfg.resolved("seeds"):
+        records, checkpoints = run_seed(cfg, root, int(seed))
+        first = first or checkpoints
+        stages += records
+        summaries.append(records[-1]["result"]["summary"])
+    summary = report.combine_seeds(summaries)
+    report.write_results_csv(summary, root / "results.csv")
+    (root / "results.md").write_text(report.results_table(summary) + "\n")
+    fig_dir = root / "figures"
+    fig_dir.mkdir(exist_ok=True)
+    nominal_ckpt, robust_ckpt = first["nominal"], first["robust"]
+    scenario = cfg.scenario()
+    figures = {
+        "Fig. 1 airspace": report.figure_1(fig_dir / "fig1_airspace.png", scenario),
+        "Fig. 3 nominal vs robust": report.figure_3(summary, fig_dir / "fig3_nominal_vs_robust.png"),
+        "Fig. 4 snapshot": report.figure_4(robust_ckpt, nominal_ckpt, scenario, fig_dir / "fig4_snapshot_R035.png"),
+        "Fig. 5 ablation": report.figure_5(summary, fig_dir / "fig5_ablation.png"),
+    }
+    command = "torchrl-suas " + " ".join(["reproduce", *sys.argv[2:]]) if len(sys.argv) > 1 else "reproduce (API)"
+    path = report.write_report(root, summary, stages, to_yaml(cfg), command, figures)
+    print(report.results_table(summary))
+    print(f"\nreport: {path}")
+    return {"run_dir": str(root), "report": str(path), "summary": summary, "stages": stages}
