@@ -59,6 +59,8 @@ MASK_KEY = (AGENTS, "mask")
 ACTION_KEY = (AGENTS, "action")
 REWARD_KEY = (AGENTS, "reward")
 HOLD_ACTION = 1
+#: Absent aircraft slots are placed this far (m) from the airspace and from each other.
+GHOST_DISTANCE = 1.0e6
 
 
 def resolve_device(device) -> torch.device:
@@ -161,7 +163,8 @@ class AirspaceEnv(EnvBase):
         self.metrics = SafetyMetrics(B, N, dev)
         self._rates = torch.tensor(self.config.arrival_rates, device=dev)
         self._last_obs: TensorDict | None = None
-        self._eye = torch.eye(N, dtype=torch.bool, device=dev)
+        slots = torch.arange(1, N + 1, device=dev, dtype=torch.float32)
+        self._ghost_pos = torch.stack([slots, -slots], -1) * GHOST_DISTANCE  # [N, 2], far from all and each other
         self._slot_offset = (torch.arange(B, device=dev) * N)[:, None, None]
         self._route_index = torch.arange(n_routes, device=dev)[None, :, None]
 
@@ -261,18 +264,20 @@ class AirspaceEnv(EnvBase):
 
         Returns ``(obs [B,N,1+m,6], intruder_mask [B,N,1+m], intruder_distance [B,N,m], pair_distance
         [B,N,N])``. Intruders are the ``m`` nearest present aircraft within ``d_r``, nearest first.
-        ``pair_distance`` is ``inf`` on the diagonal and for any pair with an absent aircraft.
+        ``pair_distance`` is ``inf`` on the diagonal and at least :data:`GHOST_DISTANCE` for any pair
+        with an absent aircraft (absent slots sit at far-apart ghost positions: cheaper than masking).
         """
         cfg = self.config
         feats = self._features()
-        pair = torch.cdist(self.pos, self.pos)
-        pair = pair.masked_fill(~(present[:, :, None] & present[:, None, :]) | self._eye, float("inf"))
+        pos = torch.where(present[..., None], self.pos, self._ghost_pos)
+        pair = torch.cdist(pos, pos)
+        pair.diagonal(dim1=1, dim2=2).fill_(float("inf"))
         dist, idx = pair.topk(cfg.max_intruders, dim=-1, largest=False, sorted=True)
         valid = dist <= cfg.detection_radius
         flat_idx = (idx + self._slot_offset).reshape(-1)  # index_select is ~4x faster than feats[b, idx]
         intruders = feats.reshape(-1, feats.shape[-1]).index_select(0, flat_idx).view(*idx.shape, -1)
-        rel_xy = intruders[..., :2] - feats[:, :, None, :2]
-        intruders = torch.cat([rel_xy, intruders[..., 2:]], -1) * valid[..., None]
+        intruders[..., :2] -= feats[:, :, None, :2]  # relative positions
+        intruders *= valid[..., None]
         obs = torch.cat([(feats * present[..., None])[:, :, None], intruders], 2)
         row_mask = torch.cat([present[..., None], valid], -1)
         return obs, row_mask, dist.masked_fill(~valid, float("inf")), pair
@@ -322,7 +327,7 @@ class AirspaceEnv(EnvBase):
         obs = obs * self.active[..., None, None]
         row_mask = row_mask & self.active[..., None]
         rew = torch.where(acted, reward_fn(intruder_dist, command, cfg), torch.zeros_like(command))
-        self.metrics.update_pairs(pair, cfg.nmac_radius, cfg.detection_radius, cfg.dt)
+        self.metrics.update_pairs(pair, cfg.nmac_radius, cfg.detection_radius, cfg.dt, GHOST_DISTANCE)
         flight_time = self.time[:, None] - self.spawn_time
         nominal = self.routes.length[self.route] / cfg.cruise_speed
         self.metrics.record_arrivals(arrived, flight_time, nominal)

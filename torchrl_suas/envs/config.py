@@ -104,8 +104,8 @@ class ScenarioConfig:
         _require(self.max_intruders < self.n_slots, "max_intruders", f"< n_slots = {self.n_slots}",
                  self.max_intruders)
         _require(self.nmac_radius > 0, "nmac_radius", "> 0 m", self.nmac_radius)
-        _require(self.detection_radius >= self.nmac_radius, "detection_radius",
-                 f">= nmac_radius = {self.nmac_radius} m", self.detection_radius)
+        _require(self.nmac_radius <= self.detection_radius <= 1.0e5, "detection_radius",
+                 f"in [nmac_radius = {self.nmac_radius} m, 100 km]", self.detection_radius)
         for name in ("alpha", "beta", "c_nmac", "lambda_u"):
             _require(getattr(self, name) >= 0, name, ">= 0", getattr(self, name))
 

@@ -52,16 +52,20 @@ class SafetyMetrics:
         self.in_nmac.masked_fill_(env_mask[:, None, None], False)
         self.in_los.masked_fill_(env_mask[:, None, None], False)
 
-    def update_pairs(self, distance: torch.Tensor, nmac_radius: float, detection_radius: float, dt: float) -> None:
+    def update_pairs(self, distance: torch.Tensor, nmac_radius: float, detection_radius: float, dt: float,
+                     ghost_distance: float = float("inf")) -> None:
         """Update encounter counters from the symmetric pair distances ``[B, N, N]`` of the true next
-        state (``inf`` on the diagonal and for absent aircraft); each pair appears twice, hence / 2."""
+        state (``inf`` on the diagonal, >= ``ghost_distance`` for absent aircraft); each pair appears
+        twice, hence / 2."""
         nmac = distance <= nmac_radius
         los = distance <= detection_radius
         self.counters["nmac_events"] += (nmac & ~self.in_nmac).sum((1, 2)) / 2
         self.counters["los_events"] += (los & ~self.in_los).sum((1, 2)) / 2
         self.counters["nmac_time"] += nmac.sum((1, 2)) * (dt / 2)
         self.in_nmac, self.in_los = nmac, los
-        torch.minimum(self.min_separation, distance.amin((1, 2)), out=self.min_separation)
+        closest = distance.amin((1, 2))
+        closest = closest.masked_fill(closest >= ghost_distance / 2, float("inf"))  # fewer than 2 aircraft
+        torch.minimum(self.min_separation, closest, out=self.min_separation)
 
     def record_arrivals(self, arrived: torch.Tensor, flight_time: torch.Tensor, nominal_time: torch.Tensor):
         """``arrived [B, N]``; flight and nominal times ``[B, N]`` in seconds."""
