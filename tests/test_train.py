@@ -11,7 +11,7 @@ from tensordict import TensorDict
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from torchrl_suas.envs import AirspaceEnv, Route, RouteNetwork
-from torchrl_suas.models import ACTION_KEY, make_actor_critic
+from torchrl_suas.models import ACTION_KEY
 from torchrl_suas.recipes.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from torchrl_suas.recipes.config import ConfigError, parse_config
 from torchrl_suas.recipes.policies import load_actor_critic
@@ -26,6 +26,7 @@ from torchrl_suas.recipes.train import (
     make_loss,
     make_model,
     make_optimizer,
+    make_value_norm,
     ppo_update,
     prepare_batch,
     run,
@@ -189,6 +190,7 @@ def test_defaults_are_the_papers():
     cfg = TrainConfig()
     assert (cfg.total_agent_transitions, cfg.gamma, cfg.lmbda, cfg.clip_epsilon) == (2_000_000, 0.99, 0.95, 0.2)
     assert (cfg.critic_coeff, cfg.entropy_coeff, cfg.lr, cfg.epochs) == (0.5, 0.1, 2.5e-4, 8)
+    assert cfg.iterations_per_episode * cfg.rollout_steps == cfg.scenario().horizon == 1000  # paper scenario
     loss = make_loss(cfg, make_model(cfg, make_env(cfg, 1)))
     coeffs = [float(loss.clip_epsilon), float(loss.entropy_coeff), float(loss.critic_coeff)]
     assert coeffs == pytest.approx([0.2, 0.1, 0.5]) and loss.loss_critic_type == "l2"
@@ -246,9 +248,11 @@ def test_padded_slots_do_not_change_the_update(tmp_path):
         model.operator.load_state_dict(ac.operator.state_dict())
         loss = make_loss(cfg, model)
         optim = make_optimizer(cfg, loss)
+        value_norm = make_value_norm(cfg)
         torch.manual_seed(7)
-        rows = prepare_batch(batch, model.critic, gae)
-        metrics = ppo_update(cfg, rows, loss, optim)
+        for _ in range(2):  # the second pass uses the normaliser's statistics of the first
+            rows = prepare_batch(batch.clone(), model.critic, gae, value_norm=value_norm)
+            metrics = ppo_update(cfg, rows, loss, optim)
         return rows, model.operator.state_dict(), metrics
 
     rows_a, state_a, metrics_a = update(data.clone())

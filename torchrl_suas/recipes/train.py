@@ -6,7 +6,9 @@ observations (``R = 0``) with TorchRL parts only:
 - a :class:`~torchrl.collectors.Collector` over the batched :class:`~torchrl_suas.envs.AirspaceEnv`
   (``collector_workers > 1``: a multi-process ``MultiSyncCollector``, one batched env per worker);
 - advantages by :class:`~torchrl.objectives.value.GAE` (lambda = 0.95, gamma = 0.99) on the
-  ``[B, T, N]`` collector batch, with values computed on active aircraft only;
+  ``[B, T, N]`` collector batch, with values computed on active aircraft only; by default the critic
+  predicts standardised returns (torchrl ``PopArtValueNorm`` over the value targets, denormalised
+  for GAE), so the squared-error value loss does not swamp the shared encoder's gradient;
 - padded aircraft slots are dropped *before* the PPO epochs: the batch is flattened to agent rows
   and only rows with ``("agents", "mask")`` True are kept; advantages are normalised over those rows;
 - a :class:`~torchrl.data.TensorDictReplayBuffer` with ``SamplerWithoutReplacement`` serves the
@@ -28,8 +30,9 @@ Exact resume. Each iteration collects ``rollout_steps`` steps of every airspace,
 episode boundary the env is reseeded from ``(seed, episode index)`` and reset, so an episode depends
 only on that seed, the policy weights and the global torch RNG (action sampling). Checkpoints are
 written only at episode boundaries (the first boundary at or after every ``checkpoint_every``
-iterations) and at the end, and hold the model, optimiser, global RNG states (torch, numpy, python;
-the replay sampler uses the global torch RNG), counters and the resolved config. Resuming from a
+iterations) and at the end, and hold the model, optimiser, value normaliser, global RNG states
+(torch, numpy, python; the replay sampler uses the global torch RNG), counters, hook states and the
+resolved config. Resuming from a
 periodic checkpoint therefore reproduces the uninterrupted run bit for bit on CPU (single-process
 collector; with ``collector_workers > 1`` action sampling happens in worker processes whose RNGs are
 not checkpointed). A resume from a mid-episode (final) checkpoint starts a new episode.
@@ -63,6 +66,7 @@ from torchrl.data.replay_buffers.storages import TensorStorage
 from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
 from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType
+from torchrl.modules import PopArtValueNorm, ValueNorm
 from torchrl.objectives import ClipPPOLoss, ValueEstimators
 from torchrl.objectives.value import GAE
 
@@ -103,7 +107,12 @@ __all__ = [
     "make_loss",
     "make_advantage",
     "make_optimizer",
+    "make_value_norm",
     "make_collector",
+    "collector_policy",
+    "start_episode",
+    "normalize_advantage",
+    "save_training_checkpoint",
     "compute_advantages",
     "active_rows",
     "prepare_batch",
@@ -146,7 +155,12 @@ class TrainConfig(RecipeConfig):
     PPO (paper Section IV-A unless marked)
         epochs 8, lr 2.5e-4, gamma 0.99, lmbda 0.95, clip_epsilon 0.2, critic_coeff c_V 0.5,
         entropy_coeff c_H 0.1, loss_critic_type "l2" (the squared error of eq:robust_value_loss);
-        minibatch_size: agent rows per gradient step (*ours*); max_grad_norm (*ours*, common 0.5).
+        minibatch_size: agent rows per gradient step (*ours*); max_grad_norm: gradient-norm clipping
+            of the whole update (*ours*).
+        value_norm: the critic predicts standardised returns (running mean/std of the GAE value
+            targets, torchrl ``PopArtValueNorm`` with per-iteration decay ``value_norm_decay``) and
+            is denormalised for GAE (*ours*, as in MAPPO). Without it the squared-error value loss
+            on raw returns (~10x the policy loss) dominates the shared encoder's gradient.
     Model
         model: ``SUASActorCriticConfig`` overrides, e.g. ``model.hidden=128``.
     Checkpoints
@@ -162,7 +176,7 @@ class TrainConfig(RecipeConfig):
     rollout_steps: int = 100
     collector_workers: int = 1
     epochs: int = 8
-    minibatch_size: int = 2048
+    minibatch_size: int = 1024
     lr: float = 2.5e-4
     gamma: float = 0.99
     lmbda: float = 0.95
@@ -170,7 +184,9 @@ class TrainConfig(RecipeConfig):
     critic_coeff: float = 0.5
     entropy_coeff: float = 0.1
     loss_critic_type: str = "l2"
-    max_grad_norm: float = 0.5
+    max_grad_norm: float = 1.0
+    value_norm: bool = True
+    value_norm_decay: float = 0.9
     model: dict = field(default_factory=dict)
     checkpoint_every: int = 0
     resume: str = ""
@@ -189,6 +205,7 @@ class TrainConfig(RecipeConfig):
         check(self.critic_coeff > 0, "critic_coeff", "> 0", self.critic_coeff)
         check(self.entropy_coeff >= 0, "entropy_coeff", ">= 0", self.entropy_coeff)
         check(self.max_grad_norm > 0, "max_grad_norm", "> 0", self.max_grad_norm)
+        check(0 <= self.value_norm_decay < 1, "value_norm_decay", "in [0, 1)", self.value_norm_decay)
         check(self.loss_critic_type in ("l2", "l1", "smooth_l1"), "loss_critic_type", "one of l2, l1, smooth_l1",
               self.loss_critic_type)
         horizon = self.scenario().horizon
@@ -273,6 +290,13 @@ def make_advantage(cfg: TrainConfig) -> GAE:
     return gae
 
 
+def make_value_norm(cfg: TrainConfig) -> ValueNorm | None:
+    """The running value-target normaliser (``None`` if ``cfg.value_norm`` is off)."""
+    if not cfg.value_norm:
+        return None
+    return PopArtValueNorm(shape=1, beta=cfg.value_norm_decay, device=torch.device(cfg.device))
+
+
 def make_optimizer(cfg: TrainConfig, loss: torch.nn.Module) -> torch.optim.Optimizer:
     return torch.optim.Adam(loss.parameters(), lr=cfg.lr)
 
@@ -302,9 +326,9 @@ def make_collector(cfg: TrainConfig, env_factory: EnvFactory, policy, env: EnvBa
 
 
 def episode_seed(seed: int, episode: int) -> int:
-    """The env seed of episode ``episode`` of a run seeded ``seed`` (a 63-bit SeedSequence draw)."""
-    hi, lo = np.random.SeedSequence([int(seed), int(episode)]).generate_state(2, dtype=np.uint32)
-    return int(((int(hi) << 32) | int(lo)) & ((1 << 63) - 1))
+    """The env seed of episode ``episode`` of a run seeded ``seed`` (a 31-bit SeedSequence draw: collector
+    workers also seed numpy with it)."""
+    return int(np.random.SeedSequence([int(seed), int(episode)]).generate_state(1, dtype=np.uint32)[0]) & 0x7FFFFFFF
 
 
 def start_episode(collector, seed: int, episode: int) -> None:
@@ -332,13 +356,18 @@ def _masked_values(critic, agents: TensorDictBase, mask: torch.Tensor, value_key
     return full
 
 
-def compute_advantages(data: TensorDictBase, critic, gae: GAE, mask_key=MASK_KEY) -> TensorDictBase:
+def compute_advantages(data: TensorDictBase, critic, gae: GAE, mask_key=MASK_KEY,
+                       value_norm: ValueNorm | None = None) -> TensorDictBase:
     """GAE on the ``[B, T]`` collector batch (per-agent ``[B, T, N, 1]`` signals), in place.
 
     Values are computed on active aircraft only (``mask_key`` for ``V(s_t)``, the next mask for
     ``V(s_{t+1})``) and are zero on padded slots, so whatever a padded slot holds cannot reach an
     active aircraft's advantage: an aircraft's trajectory is cut by its per-agent ``terminated`` on
     arrival, and a new aircraft in a slot starts at a row whose predecessor is padded.
+
+    With ``value_norm`` the critic's outputs are denormalised for GAE; the normaliser is then
+    updated with the active aircraft's value targets, and the stored targets (and values) are
+    normalised, i.e. in the critic's output space, for the value loss.
     """
     value_key = gae.tensor_keys.value
     agents = data.get(AGENTS)
@@ -350,12 +379,27 @@ def compute_advantages(data: TensorDictBase, critic, gae: GAE, mask_key=MASK_KEY
     data.set(reward_key, torch.where(mask.reshape(*mask.shape, *[1] * (reward.ndim - mask.ndim)), reward,
                                      torch.zeros((), dtype=reward.dtype, device=reward.device)))
     next_agents = data.get(("next", AGENTS))
-    next_value = _masked_values(critic, next_agents, next_agents.get(mask_key[1:]), value_key)
+    next_mask = next_agents.get(mask_key[1:])
+    next_value = _masked_values(critic, next_agents, next_mask, value_key)
+    if value_norm is not None:
+        value = _denormalize(value_norm, value, mask)
+        next_value = _denormalize(value_norm, next_value, next_mask)
     data.set(value_key, value)
     data.set(("next",) + tuple(value_key), next_value)
     with torch.no_grad():
         gae(data)
+        if value_norm is not None:
+            target_key = gae.tensor_keys.value_target
+            target = data.get(target_key)
+            value_norm.update(target[mask])
+            data.set(target_key, value_norm.normalize(target))
+            data.set(value_key, value_norm.normalize(value))
     return data
+
+
+def _denormalize(value_norm: ValueNorm, value: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    m = mask.unsqueeze(-1)
+    return torch.where(m, value_norm.denormalize(value), torch.zeros((), dtype=value.dtype, device=value.device))
 
 
 def active_rows(data: TensorDictBase, mask_key=MASK_KEY, exclude: Sequence[str] = (EMBEDDING_NAME,)) -> TensorDict:
@@ -378,9 +422,10 @@ def normalize_advantage(rows: TensorDictBase, key=ADVANTAGE_KEY, eps: float = 1e
         rows.set(key, (adv - adv.mean()) / (adv.std(correction=0) + eps))
 
 
-def prepare_batch(data: TensorDictBase, critic, gae: GAE, mask_key=MASK_KEY) -> TensorDict:
+def prepare_batch(data: TensorDictBase, critic, gae: GAE, mask_key=MASK_KEY,
+                  value_norm: ValueNorm | None = None) -> TensorDict:
     """GAE on the collector batch, then the active agent rows with normalised advantages."""
-    compute_advantages(data, critic, gae, mask_key)
+    compute_advantages(data, critic, gae, mask_key, value_norm)
     rows = active_rows(data, mask_key)
     normalize_advantage(rows)
     return rows
@@ -480,6 +525,7 @@ class TrainContext:
     collector: Any
     env: EnvBase | None
     gae: GAE
+    value_norm: ValueNorm | None
     logger: Any
     state: TrainState
     metrics: dict = field(default_factory=dict)
@@ -546,6 +592,7 @@ def _checkpoint_state(ctx: TrainContext, hooks: Sequence[TrainHook]) -> dict:
         "rng": get_rng_state(),
         "counters": ctx.state.as_dict(),
         "config": to_dict(ctx.cfg),
+        "value_norm": ctx.value_norm.state_dict() if ctx.value_norm is not None else {},
         "hooks": {_hook_name(h, i): h.state_dict() for i, h in enumerate(hooks)},
     }
 
@@ -629,12 +676,15 @@ def train(
     loss = loss_factory(cfg, ac)
     optimizer = make_optimizer(cfg, loss)
     gae = make_advantage(cfg)
+    value_norm = make_value_norm(cfg)
     state = TrainState()
     if payload is not None:
         try:
             optimizer.load_state_dict(payload["state"]["optimizer"])
+            if value_norm is not None:
+                value_norm.load_state_dict(payload["state"]["value_norm"])
         except (ValueError, KeyError, RuntimeError) as err:
-            raise CheckpointError(f"{ckpt_path}: optimizer state does not match: {err}") from None
+            raise CheckpointError(f"{ckpt_path}: optimizer or value-norm state does not match: {err}") from None
         state = TrainState(**payload["state"]["counters"])
         for i, hook in enumerate(hooks):
             hook.load_state_dict(payload["state"].get("hooks", {}).get(_hook_name(hook, i), {}))
@@ -649,7 +699,7 @@ def train(
         collector = make_collector(cfg, env_factory, collector_policy(ac))
         env = None
     logger = make_logger(cfg.logger, run_dir, recipe)
-    ctx = TrainContext(cfg, run_dir, ac, loss, optimizer, collector, env, gae, logger, state)
+    ctx = TrainContext(cfg, run_dir, ac, loss, optimizer, collector, env, gae, value_norm, logger, state)
     if payload is not None:
         set_rng_state(payload["state"]["rng"])  # last: nothing above may consume it differently
         if state.steps_into_episode:
@@ -676,7 +726,7 @@ def train(
             for hook in hooks:
                 hook.on_batch(ctx, data)
             stats = batch_stats(data)
-            rows = prepare_batch(data, ac.critic, gae)
+            rows = prepare_batch(data, ac.critic, gae, value_norm=value_norm)
             losses = ppo_update(cfg, rows, loss, optimizer)
             collector.update_policy_weights_()
             t2 = time.perf_counter()
