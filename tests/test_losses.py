@@ -204,3 +204,41 @@ def test_missing_teacher_or_keys_are_clear_errors():
     td = batch(CLEAN_OBS, ADV_OBS).exclude(ADV)
     with pytest.raises(KeyError, match="observation_adv"):
         loss(td)
+
+
+def test_robust_loss_on_vmas_with_gps_spoof_transform():
+    """The README example: GPSSpoofTransform on VMAS navigation, then RobustClipPPOLoss on its data."""
+    vmas = pytest.importorskip("torchrl.envs.libs.vmas")
+    from torchrl.envs import TransformedEnv
+
+    from torchrl_suas.transforms import GPSSpoofTransform
+
+    obs_key, logits_key, action_key = ("agents", "observation"), ("agents", "logits"), ("agents", "action")
+    base = vmas.VmasEnv("navigation", num_envs=4, continuous_actions=False, n_agents=2, seed=0)
+    obs_dim = base.observation_spec[obs_key].shape[-1]
+    n_actions = base.full_action_spec[action_key].space.n
+
+    def actor(seed):
+        torch.manual_seed(seed)
+        net = TensorDictModule(nn.Linear(obs_dim, n_actions), in_keys=[obs_key], out_keys=[logits_key])
+        return ProbabilisticActor(net, in_keys={"logits": logits_key}, out_keys=[action_key],
+                                  distribution_class=torch.distributions.Categorical, return_log_prob=True)
+
+    value = TensorDictModule(nn.Linear(obs_dim, 1), in_keys=[obs_key], out_keys=[("agents", "state_value")])
+    env = TransformedEnv(base, GPSSpoofTransform(nn.Sequential(nn.Linear(obs_dim, 16), nn.Tanh(), nn.Linear(16, 1)),
+                                                 kappa=0.05, corruption_prob=0.5, seed=0))
+    policy = actor(1)
+    with torch.no_grad():
+        data = env.rollout(8, policy)
+    agents = data.get("agents").reshape(-1).to_tensordict()  # [envs * steps * agents]
+    rows = TensorDict({"agents": agents}, batch_size=agents.shape)
+    rows.set(("agents", "advantage"), torch.randn(*rows.shape, 1))
+    rows.set(("agents", "value_target"), torch.randn(*rows.shape, 1))
+    loss = RobustClipPPOLoss(policy, value, actor(2), lambda_inv=1.0, lambda_anchor=1.0)
+    loss.set_keys(action=action_key, sample_log_prob=("agents", "action_log_prob"), value=("agents", "state_value"),
+                  advantage=("agents", "advantage"), value_target=("agents", "value_target"))
+    out = loss(rows)
+    assert out["kl_inv"] > 0 and out["kl_anchor"] > 0  # corrupted obs and a different teacher
+    total = sum(v for k, v in out.items() if k.startswith("loss_"))
+    total.backward()
+    assert all(torch.isfinite(p.grad).all() for p in loss.parameters() if p.grad is not None)

@@ -281,3 +281,31 @@ def test_hooks_are_called_and_can_add_metrics(tmp_path):
     out = train(tiny_cfg(tmp_path, "hooks", "max_iterations=2", "logger.backend=none"), hooks=[Hook()])
     assert calls == [("start", 0), ("batch", (2, 20)), ("start", 1), ("batch", (2, 20))]
     assert out["last_metrics"]["custom/value"] == 1.0
+
+
+def test_sigkill_then_resume_matches_uninterrupted_run(tmp_path):
+    """A real SIGKILL of a training process, then ``resume=<run folder>``: bit-identical final weights."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    args = [*TINY, "checkpoint_every=2", "logger.backend=none"]
+    reference = run(parse_config(TrainConfig, [f"run_dir={tmp_path / 'ref'}", *args, "max_iterations=8"]))
+    killed_dir = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "torchrl_suas.cli", "train", f"run_dir={killed_dir}", *args, "max_iterations=1000"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.time() + 120
+        while not (killed_dir / "checkpoints" / "iter_000004.pt").exists():
+            assert proc.poll() is None and time.time() < deadline, "training subprocess died or stalled"
+            time.sleep(0.05)
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait()
+    latest = load_checkpoint(killed_dir / "checkpoints" / "latest.pt")["state"]["counters"]["iteration"]
+    assert 4 <= latest < 8  # lost at most the work since the last checkpoint
+    resumed = run(parse_config(TrainConfig, [f"run_dir={killed_dir}", *args, "max_iterations=8",
+                                             f"resume={killed_dir}"]))
+    assert_state_equal(model_state(resumed["checkpoint"])["model"], model_state(reference["checkpoint"])["model"])

@@ -27,6 +27,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 
 from torchrl_suas.envs import AirspaceEnv, NoControlPolicy, RandomPolicy
 from torchrl_suas.envs.metrics import METRIC_NAMES
+from torchrl_suas.models.compact import ActiveAgentsPolicy
 from torchrl_suas.recipes.common import prepare_run
 from torchrl_suas.recipes.config import RecipeConfig, check
 
@@ -89,7 +90,7 @@ def load_policy(name: str, env: AirspaceEnv, seed: int):
     from torchrl_suas.recipes.policies import load_actor_critic
 
     model = load_actor_critic(_checkpoint_path(name), env, device=env.device)
-    return model.policy, model
+    return ActiveAgentsPolicy(model.policy), model
 
 
 def _attack_transform(cfg: EvalConfig, model, env: AirspaceEnv, probs: torch.Tensor, seed: int):
