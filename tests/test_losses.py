@@ -242,3 +242,25 @@ def test_robust_loss_on_vmas_with_gps_spoof_transform():
     total = sum(v for k, v in out.items() if k.startswith("loss_"))
     total.backward()
     assert all(torch.isfinite(p.grad).all() for p in loss.parameters() if p.grad is not None)
+
+
+def test_reusing_the_observed_distribution_gives_the_same_loss_and_gradient():
+    """With the corrupted flag, pi(.|tilde S) is reused (one actor pass fewer): same values, same grads."""
+    flag = torch.tensor([[True], [False], [True]])
+    observed = torch.where(flag, ADV_OBS, CLEAN_OBS)
+    grads = []
+    for with_flag in (True, False):
+        loss = make_loss(lambda_inv=0.7, lambda_anchor=0.3)
+        loss.set_keys(corrupted="corrupted")
+        td = batch(CLEAN_OBS, ADV_OBS, observed=observed)
+        if with_flag:
+            td.set("corrupted", flag)
+        out = loss(td)
+        sum(v for k, v in out.items() if k.startswith("loss_")).backward()
+        grads.append((out["kl_inv"].item(), out["kl_anchor"].item(),
+                      [p.grad.clone() for p in loss.parameters() if p.grad is not None]))
+    (inv_a, anc_a, g_a), (inv_b, anc_b, g_b) = grads
+    assert inv_a == pytest.approx(inv_b, rel=1e-6) and anc_a == pytest.approx(anc_b, rel=1e-6)
+    assert inv_a == pytest.approx(kl_by_hand(CLEAN_OBS @ W.T, ADV_OBS @ W.T).mean().item(), rel=1e-5)
+    for a, b in zip(g_a, g_b):
+        torch.testing.assert_close(a, b)

@@ -27,7 +27,7 @@ from tensordict.utils import NestedKey
 from torch import distributions as D
 from torchrl.objectives import ClipPPOLoss
 
-from torchrl_suas.transforms.keys import ADV_OBS_KEY, CLEAN_OBS_KEY, OBS_KEY
+from torchrl_suas.transforms.keys import ADV_OBS_KEY, CLEAN_OBS_KEY, CORRUPTED_KEY, OBS_KEY
 
 __all__ = ["RobustClipPPOLoss"]
 
@@ -52,8 +52,13 @@ class RobustClipPPOLoss(ClipPPOLoss):
         **kwargs: every ``ClipPPOLoss`` argument (``clip_epsilon``, ``entropy_coeff``, ...).
 
     Keys (``set_keys``): ``observation`` (what the actor reads, the observed ``tilde S``),
-    ``observation_clean`` (``S``) and ``observation_adv`` (``Xi``), defaulting to the keys
-    ``GPSSpoofTransform`` writes, plus every ``ClipPPOLoss`` key.
+    ``observation_clean`` (``S``), ``observation_adv`` (``Xi``) and ``corrupted`` (the per-agent flag),
+    defaulting to the keys ``GPSSpoofTransform`` writes, plus every ``ClipPPOLoss`` key.
+
+    Cost: the observed observation is ``Xi`` where ``corrupted`` and ``S`` elsewhere, so the PPO term's
+    distribution ``pi(.|tilde S)`` already is one side of ``L_inv`` on every row. For categorical
+    actors (and when ``corrupted`` is in the batch) the loss evaluates the actor once more, on the
+    *other* observation of each row, instead of twice (on ``S`` and on ``Xi``); the result is the same.
 
     Output: ``ClipPPOLoss``'s entries plus ``loss_inv`` (``lambda_inv * L_inv``), ``loss_anchor``
     (``lambda_anchor * L_anchor``) and the raw masked means ``kl_inv`` and ``kl_anchor``, so the sum of
@@ -65,6 +70,7 @@ class RobustClipPPOLoss(ClipPPOLoss):
         observation: NestedKey = OBS_KEY
         observation_clean: NestedKey = CLEAN_OBS_KEY
         observation_adv: NestedKey = ADV_OBS_KEY
+        corrupted: NestedKey = CORRUPTED_KEY
 
     default_keys = _AcceptedKeys
     tensor_keys: _AcceptedKeys
@@ -130,27 +136,54 @@ class RobustClipPPOLoss(ClipPPOLoss):
             raise TypeError(f"{name}: torch.distributions.kl_divergence is not implemented for "
                             f"{type(p).__name__} || {type(q).__name__}") from None
 
-    def kl_terms(self, tensordict: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor | None]:
-        """Per-sample ``KL(pi(.|S) || pi(.|Xi))`` and ``KL(pi_bar(.|S) || pi(.|S))`` (None: no teacher)."""
+    def _log_weight(self, tensordict, adv_shape):
+        out = super()._log_weight(tensordict, adv_shape)
+        self._observed_dist = out[1]  # pi_theta(.|tilde S), reused by kl_terms
+        return out
+
+    def _clean_and_adv_dists(self, tensordict: TensorDictBase, observed: D.Distribution | None):
+        """``(pi(.|S), pi(.|Xi))``, reusing ``observed = pi(.|tilde S)`` where possible."""
         keys = self.tensor_keys
-        clean = self._dist_at(tensordict, keys.observation_clean)
-        adv = self._dist_at(tensordict, keys.observation_adv)
-        if self.inv_grad_through_clean:
-            clean_target = clean
-        else:
-            with torch.no_grad():
-                clean_target = self._dist_at(tensordict, keys.observation_clean)
+        corrupted = tensordict.get(keys.corrupted, None)
+        if not isinstance(observed, (D.Categorical, D.OneHotCategorical)) or corrupted is None:
+            return self._dist_at(tensordict, keys.observation_clean), self._dist_at(tensordict, keys.observation_adv)
+        clean_obs, adv_obs = tensordict.get(keys.observation_clean), tensordict.get(keys.observation_adv)
+        flag = corrupted.reshape(observed.batch_shape)
+        flag_obs = flag.reshape(*flag.shape, *([1] * (clean_obs.ndim - flag.ndim)))
+        td = tensordict.select(*self.actor_network.in_keys, strict=False).clone(False)
+        td.set(keys.observation, torch.where(flag_obs, clean_obs, adv_obs))  # the row's other observation
+        with self.actor_network_params.to_module(self.actor_network):
+            other = self.actor_network.get_dist(td)
+        flag_logits = flag[..., None]
+        clean = type(observed)(logits=torch.where(flag_logits, other.logits, observed.logits))
+        adv = type(observed)(logits=torch.where(flag_logits, observed.logits, other.logits))
+        return clean, adv
+
+    def kl_terms(self, tensordict: TensorDictBase, observed: D.Distribution | None = None):
+        """Per-sample ``KL(pi(.|S) || pi(.|Xi))`` and ``KL(pi_bar(.|S) || pi(.|S))`` (None: no teacher).
+
+        ``observed``: ``pi_theta(.|tilde S)`` on this batch, if already computed (see the class doc).
+        """
+        clean, adv = self._clean_and_adv_dists(tensordict, observed)
+        clean_target = clean
+        if not self.inv_grad_through_clean:
+            clean_target = type(clean)(logits=clean.logits.detach()) if hasattr(clean, "logits") else None
+            if clean_target is None:
+                with torch.no_grad():
+                    clean_target = self._dist_at(tensordict, self.tensor_keys.observation_clean)
         kl_inv = self._kl(clean_target, adv, "L_inv")
         kl_anchor = None
         if self._teacher_shell is not None:
             with torch.no_grad():
-                teacher = self._dist_at(tensordict, keys.observation_clean, teacher=True)
+                teacher = self._dist_at(tensordict, self.tensor_keys.observation_clean, teacher=True)
             kl_anchor = self._kl(teacher, clean, "L_anchor")
         return kl_inv, kl_anchor
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        self._observed_dist = None
         td_out = super().forward(tensordict)
-        kl_inv, kl_anchor = self.kl_terms(tensordict)
+        kl_inv, kl_anchor = self.kl_terms(tensordict, self._observed_dist)
+        self._observed_dist = None
         mean_inv = self._masked_mean(kl_inv, tensordict)
         td_out.set("loss_inv", self.lambda_inv * mean_inv)
         td_out.set("kl_inv", mean_inv.detach())
