@@ -63,6 +63,11 @@ class EvalConfig(RecipeConfig):
         for p in self.policies:
             check(p in BASELINES or Path(str(p)).is_file() or _is_shipped(str(p)), "policies",
                   f"baseline names {BASELINES}, shipped policy names or existing checkpoint files", p)
+        check(not self.teacher or Path(self.teacher).is_file() or _is_shipped(self.teacher), "teacher",
+              "empty, a shipped policy name or an existing checkpoint file", self.teacher)
+        gradient = self.attack in ("first_order", "pgd") and self.attack_target == "teacher"
+        check(not (gradient and any(float(r) > 0 for r in self.corruption_probs)) or bool(self.teacher), "teacher",
+              f"set (e.g. teacher=nominal) for attack={self.attack} at R > 0", self.teacher)
 
 
 def _is_shipped(name: str) -> bool:

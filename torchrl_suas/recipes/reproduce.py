@@ -17,6 +17,7 @@ are skipped and an interrupted training resumes from its latest checkpoint.
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,11 +29,11 @@ from torchrl_suas.recipes.pipeline import VARIANTS, evaluation_stage, training_s
 PAPER_GRID = [round(0.05 * i, 2) for i in range(21)]
 PRESETS = {
     # a smoke run: minutes on 2 cores; its numbers are not the paper's
-    "quick": dict(seeds=[0], total_agent_transitions=4000, episodes=3, corruption_probs=[0.0, 0.5, 1.0],
-                  train={"num_envs": 4, "rollout_steps": 50}, train_env={"horizon": 200}),
+    "quick": dict(seeds=[0], total_agent_transitions=3000, episodes=2, corruption_probs=[0.0, 0.5, 1.0],
+                  train={"num_envs": 4, "rollout_steps": 50}, train_env={"horizon": 200}, eval_env={"horizon": 300}),
     # the paper's budgets (Section IV): 2e6 agent-transitions per phase, 100 episodes per R, R grid step 0.05
     "paper": dict(seeds=[0, 1, 2], total_agent_transitions=2_000_000, episodes=100, corruption_probs=PAPER_GRID,
-                  train={}, train_env={}),
+                  train={}, train_env={}, eval_env={}),
 }
 POLICIES = ("nominal", "robust", "inv_only", "anchor_only", "neither")
 
@@ -44,7 +45,8 @@ class ReproduceConfig(RecipeConfig):
     preset: quick | paper. seeds: training seeds. total_agent_transitions: budget per training.
     episodes, corruption_probs: the evaluation sweep. train: extra overrides of every training stage
     (e.g. ``train.num_envs=32``); train_env: scenario overrides for training only (evaluation always
-    uses ``env``, the paper scenario by default). variants: ablations to train besides ``full``.
+    uses ``env`` on top of the preset's evaluation scenario: the paper scenario for ``paper``, a 300 s
+    horizon for ``quick``). variants: ablations to train besides ``full``.
     """
 
     preset: str = "quick"
@@ -104,7 +106,8 @@ def run_seed(cfg, root: Path, seed: int, teacher: str = "", full: str = "",
         checkpoints[name] = rec["result"]["checkpoint"]
     sweep = {"episodes": cfg.resolved("episodes"), "corruption_probs": cfg.resolved("corruption_probs"),
              "attack": "first_order", "attack_target": "teacher"}
-    eval_common = {"device": cfg.device, "threads": cfg.threads, "progress": cfg.progress, "env": dict(cfg.env),
+    eval_common = {"device": cfg.device, "threads": cfg.threads, "progress": cfg.progress,
+                   "env": {**preset["eval_env"], **cfg.env},
                    "eval_seed": 20_000 + 1000 * seed}
     evaluated = {k: v for k, v in checkpoints.items() if k in policies}
     records.append(evaluation_stage(f"seed{seed}/eval", folder / "eval", evaluated, teacher, sweep, eval_common,
@@ -130,7 +133,9 @@ def run(cfg: ReproduceConfig) -> dict:
     fig_dir = root / "figures"
     fig_dir.mkdir(exist_ok=True)
     nominal_ckpt, robust_ckpt = first["nominal"], first["robust"]
-    scenario = cfg.scenario()
+    from torchrl_suas.recipes.config import scenario as make_scenario
+
+    scenario = make_scenario(dataclasses.replace(cfg, env={**PRESETS[cfg.preset]["eval_env"], **cfg.env}))
     figures = {
         "Fig. 1 airspace": report.figure_1(fig_dir / "fig1_airspace.png", scenario),
         "Fig. 3 nominal vs robust": report.figure_3(summary, fig_dir / "fig3_nominal_vs_robust.png"),

@@ -1,0 +1,28 @@
+"""`reproduce preset=quick` end to end (the CI smoke run of every recipe), and its restartability."""
+
+import csv
+
+from torchrl_suas.recipes.config import parse_config
+from torchrl_suas.recipes.reproduce import POLICIES, ReproduceConfig, run
+from torchrl_suas.recipes.stages import completed
+
+
+def test_quick_reproduction_and_restart(tmp_path):
+    cfg = parse_config(ReproduceConfig, ["preset=quick", f"run_dir={tmp_path}", "progress=false"])
+    first = run(cfg)
+    for name in ("report.md", "results.csv", "results.md", "config.yaml", "figures/fig1_airspace.png",
+                 "figures/fig3_nominal_vs_robust.png", "figures/fig4_snapshot_R035.png", "figures/fig5_ablation.png"):
+        assert (tmp_path / name).is_file(), name
+    for policy in POLICIES:
+        assert (tmp_path / "seed0" / policy / "checkpoints" / "final.pt").is_file()
+    rows = list(csv.DictReader(open(tmp_path / "results.csv")))
+    assert {r["policy"] for r in rows} == set(POLICIES) and len(rows) == len(POLICIES) * 3
+    report = (tmp_path / "report.md").read_text()
+    assert "The paper's claims and ours" in report and "seed0/robust" in report
+    # the same command again: every stage is up to date and skipped, outputs unchanged
+    again = run(cfg)
+    assert [s["finished"] for s in again["stages"]] == [s["finished"] for s in first["stages"]]
+    # a changed stage config invalidates that stage only
+    record = first["stages"][0]
+    assert completed(tmp_path / "seed0" / "nominal", record["spec"]) is not None
+    assert completed(tmp_path / "seed0" / "nominal", {**record["spec"], "lr": 1.0}) is None
