@@ -41,10 +41,11 @@ def test_check_env_specs_and_keys():
 
 
 def test_default_constructor_and_rollout():
-    env = AirspaceEnv()
-    td = env.rollout(50, NoControlPolicy(), break_when_any_done=False)
-    assert td.batch_size == (1, 50)
-    assert td["next", "agents", "reward"].shape == (1, 50, env.n_slots, 1)
+    env = AirspaceEnv()  # every argument optional (unseeded: traffic drawn from torch's global RNG)
+    env.set_seed(0)  # seeded here so that an arrival within the rollout is certain, not likely
+    td = env.rollout(120, NoControlPolicy(), break_when_any_done=False)
+    assert td.batch_size == (1, 120)
+    assert td["next", "agents", "reward"].shape == (1, 120, env.n_slots, 1)
     assert td["next", "agents", "mask"].any()
 
 

@@ -305,7 +305,9 @@ def test_sigkill_then_resume_matches_uninterrupted_run(tmp_path):
     finally:
         proc.wait()
     latest = load_checkpoint(killed_dir / "checkpoints" / "latest.pt")["state"]["counters"]["iteration"]
-    assert 4 <= latest < 8  # lost at most the work since the last checkpoint
+    # the kill may land between writing iter_000004.pt and latest.pt: latest is then iteration 2; either
+    # way at most one checkpoint interval (2 iterations) of the >= 4 completed ones is lost
+    assert latest in (2, 4, 6)
     resumed = run(parse_config(TrainConfig, [f"run_dir={killed_dir}", *args, "max_iterations=8",
                                              f"resume={killed_dir}"]))
     assert_state_equal(model_state(resumed["checkpoint"])["model"], model_state(reference["checkpoint"])["model"])
