@@ -26,3 +26,14 @@ def test_quick_reproduction_and_restart(tmp_path):
     record = first["stages"][0]
     assert completed(tmp_path / "seed0" / "nominal", record["spec"]) is not None
     assert completed(tmp_path / "seed0" / "nominal", {**record["spec"], "lr": 1.0}) is None
+    # the ablation recipe on the same teacher, reusing the robust run as the "full" variant
+    from torchrl_suas.recipes.ablate import AblateConfig
+    from torchrl_suas.recipes.ablate import run as ablate
+
+    seed0 = tmp_path / "seed0"
+    out = ablate(parse_config(AblateConfig, ["preset=quick", f"run_dir={tmp_path / 'ablate'}", "progress=false",
+                                             f"teacher={seed0 / 'nominal'}", f"full={seed0 / 'robust'}",
+                                             "variants=[neither]"]))
+    assert {s["policy"] for s in out["summary"]} == {"robust", "neither"}
+    assert (tmp_path / "ablate" / "fig5_ablation.png").is_file()
+    assert (tmp_path / "ablate" / "seed0" / "neither" / "checkpoints" / "final.pt").is_file()
