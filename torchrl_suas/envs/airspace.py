@@ -48,7 +48,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from torchrl_suas.envs.config import ScenarioConfig
+from torchrl_suas.envs.config import MAX_DETECTION_RADIUS, ScenarioConfig
 from torchrl_suas.envs.metrics import METRIC_NAMES, SafetyMetrics
 from torchrl_suas.envs.reward import reward as reward_fn
 
@@ -60,7 +60,7 @@ ACTION_KEY = (AGENTS, "action")
 REWARD_KEY = (AGENTS, "reward")
 HOLD_ACTION = 1
 #: Absent aircraft slots are placed this far (m) from the airspace and from each other.
-GHOST_DISTANCE = 1.0e6
+GHOST_DISTANCE = 10 * MAX_DETECTION_RADIUS
 
 
 def resolve_device(device) -> torch.device:

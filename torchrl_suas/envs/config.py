@@ -8,6 +8,10 @@ from dataclasses import asdict, dataclass, field, fields
 from torchrl_suas.envs.routes import RouteNetwork, paper_network
 
 
+#: Upper bound of ``detection_radius``: the env parks absent aircraft slots 10x farther away than this.
+MAX_DETECTION_RADIUS = 1.0e5
+
+
 def _require(cond: bool, name: str, allowed: str, value) -> None:
     if not cond:
         raise ValueError(f"ScenarioConfig.{name}: must be {allowed}, got {value!r}")
@@ -104,8 +108,8 @@ class ScenarioConfig:
         _require(self.max_intruders < self.n_slots, "max_intruders", f"< n_slots = {self.n_slots}",
                  self.max_intruders)
         _require(self.nmac_radius > 0, "nmac_radius", "> 0 m", self.nmac_radius)
-        _require(self.nmac_radius <= self.detection_radius <= 1.0e5, "detection_radius",
-                 f"in [nmac_radius = {self.nmac_radius} m, 100 km]", self.detection_radius)
+        _require(self.nmac_radius <= self.detection_radius <= MAX_DETECTION_RADIUS, "detection_radius",
+                 f"in [nmac_radius = {self.nmac_radius} m, {MAX_DETECTION_RADIUS:.0f} m]", self.detection_radius)
         for name in ("alpha", "beta", "c_nmac", "lambda_u"):
             _require(getattr(self, name) >= 0, name, ">= 0", getattr(self, name))
 

@@ -14,7 +14,6 @@ from pathlib import Path
 
 from torchrl_suas.recipes import report
 from torchrl_suas.recipes.common import prepare_run
-from torchrl_suas.recipes.config import check
 from torchrl_suas.recipes.reproduce import ReproduceConfig, run_seed
 from torchrl_suas.recipes.train import resolve_checkpoint
 
@@ -30,13 +29,9 @@ class AblateConfig(ReproduceConfig):
 
     def __post_init__(self):
         super().__post_init__()
-        for name in ("teacher", "full"):
-            value = getattr(self, name)
-            if value or name == "teacher":
-                try:
-                    resolve_checkpoint(value)
-                except ValueError:
-                    check(False, name, "an existing checkpoint file or run folder", value)
+        resolve_checkpoint(self.teacher, key="teacher")
+        if self.full:
+            resolve_checkpoint(self.full, key="full")
 
 
 def run(cfg: AblateConfig) -> dict:

@@ -157,30 +157,41 @@ def evaluate_policy(cfg: EvalConfig, name: str, device, progress=None, label: st
     return rows
 
 
+TABLE_METRICS = ("nmac_events", "min_separation", "nmac_time", "completed_flights", "mean_delay")
+
+
+def group_by_policy_and_r(records: list[dict]) -> dict[tuple, list[dict]]:
+    groups: dict[tuple, list[dict]] = {}
+    for record in records:
+        groups.setdefault((record["policy"], record["R"]), []).append(record)
+    return groups
+
+
+def add_statistics(entry: dict, name: str, values: list[float]) -> dict:
+    """``<name>_mean``, ``<name>_std`` (population) and ``<name>_sem`` of ``values``, NaNs skipped."""
+    x = torch.tensor(values, dtype=torch.float64)
+    x = x[torch.isfinite(x)]
+    n = x.numel()
+    entry[f"{name}_mean"] = float(x.mean()) if n else math.nan
+    entry[f"{name}_std"] = float(x.std(unbiased=False)) if n else math.nan
+    entry[f"{name}_sem"] = float(x.std() / math.sqrt(n)) if n > 1 else math.nan
+    return entry
+
+
 def summarise(rows: list[dict]) -> list[dict]:
     """Mean, std and standard error per (policy, R) for :data:`SUMMARY_METRICS` (NaNs skipped)."""
-    groups: dict[tuple, list[dict]] = {}
-    for row in rows:
-        groups.setdefault((row["policy"], row["R"]), []).append(row)
     out = []
-    for (policy, r), items in groups.items():
+    for (policy, r), items in group_by_policy_and_r(rows).items():
         entry = {"policy": policy, "R": r, "episodes": len(items)}
         for k in SUMMARY_METRICS:
-            x = torch.tensor([it[k] for it in items], dtype=torch.float64)
-            x = x[torch.isfinite(x)]
-            n = x.numel()
-            entry[f"{k}_mean"] = float(x.mean()) if n else math.nan
-            entry[f"{k}_std"] = float(x.std(unbiased=False)) if n else math.nan
-            entry[f"{k}_sem"] = float(x.std() / math.sqrt(n)) if n > 1 else math.nan
+            add_statistics(entry, k, [it[k] for it in items])
         out.append(entry)
     return out
 
 
-def markdown_table(summary: list[dict], metrics=("nmac_events", "min_separation", "nmac_time",
-                                                  "completed_flights", "mean_delay")) -> str:
-    head = "| policy | R | " + " | ".join(metrics) + " |"
-    sep = "|---|---|" + "---|" * len(metrics)
-    lines = [head, sep]
+def markdown_table(summary: list[dict], metrics=TABLE_METRICS) -> str:
+    """Markdown table, one row per summary entry (policy, R), each metric as mean ± std."""
+    lines = ["| policy | R | " + " | ".join(metrics) + " |", "|---|---|" + "---|" * len(metrics)]
     for s in summary:
         cells = [f"{s[f'{m}_mean']:.2f} ± {s[f'{m}_std']:.2f}" for m in metrics]
         lines.append(f"| {s['policy']} | {s['R']:.2f} | " + " | ".join(cells) + " |")

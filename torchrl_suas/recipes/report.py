@@ -3,15 +3,19 @@
 from __future__ import annotations
 
 import csv
-import math
 import platform
 from pathlib import Path
 
 import torch
 
-from torchrl_suas.recipes.evaluate import SUMMARY_METRICS, plot_safety_vs_r
-
-TABLE_METRICS = ("nmac_events", "min_separation", "nmac_time", "completed_flights", "mean_delay")
+from torchrl_suas.recipes.evaluate import (
+    SUMMARY_METRICS,
+    TABLE_METRICS,
+    add_statistics,
+    group_by_policy_and_r,
+    markdown_table,
+    plot_safety_vs_r,
+)
 PAPER_CLAIMS = (
     "near-zero NMACs for the robust policy up to R ~ 0.35 (nominal: up to R ~ 0.25)",
     "at R = 0.95: about 18 NMACs per episode for the nominal policy against about 5 for the robust one",
@@ -24,30 +28,18 @@ def combine_seeds(per_seed: list[list[dict]]) -> list[dict]:
     across the seeds' means (``seeds`` records how many)."""
     if len(per_seed) == 1:
         return [dict(s, seeds=1) for s in per_seed[0]]
-    groups: dict[tuple, list[dict]] = {}
-    for summary in per_seed:
-        for s in summary:
-            groups.setdefault((s["policy"], s["R"]), []).append(s)
     out = []
-    for (policy, r), items in groups.items():
+    for (policy, r), items in group_by_policy_and_r([s for summary in per_seed for s in summary]).items():
         entry = {"policy": policy, "R": r, "episodes": sum(i["episodes"] for i in items), "seeds": len(items)}
         for k in SUMMARY_METRICS:
-            x = torch.tensor([i[f"{k}_mean"] for i in items], dtype=torch.float64)
-            x = x[torch.isfinite(x)]
-            entry[f"{k}_mean"] = float(x.mean()) if x.numel() else math.nan
-            entry[f"{k}_std"] = float(x.std(unbiased=False)) if x.numel() else math.nan
-            entry[f"{k}_sem"] = float(x.std() / math.sqrt(x.numel())) if x.numel() > 1 else math.nan
+            add_statistics(entry, k, [i[f"{k}_mean"] for i in items])
         out.append(entry)
     return out
 
 
 def results_table(summary: list[dict], metrics=TABLE_METRICS) -> str:
-    """Markdown table, one row per policy and R, each metric as mean ± std."""
-    lines = ["| policy | R | " + " | ".join(metrics) + " |", "|---|---|" + "---|" * len(metrics)]
-    for s in sorted(summary, key=lambda s: (s["policy"], s["R"])):
-        lines.append(f"| {s['policy']} | {s['R']:.2f} | "
-                     + " | ".join(f"{s[f'{m}_mean']:.2f} ± {s[f'{m}_std']:.2f}" for m in metrics) + " |")
-    return "\n".join(lines)
+    """:func:`markdown_table` sorted by policy, then R."""
+    return markdown_table(sorted(summary, key=lambda s: (s["policy"], s["R"])), metrics)
 
 
 def write_results_csv(summary: list[dict], path: Path) -> None:

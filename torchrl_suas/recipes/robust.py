@@ -60,10 +60,7 @@ class RobustConfig(TrainConfig):
     def __post_init__(self):
         super().__post_init__()
         check(bool(self.teacher), "teacher", "a phase-1 checkpoint file or run folder", self.teacher)
-        try:
-            resolve_checkpoint(self.teacher)
-        except ValueError:
-            check(False, "teacher", "an existing checkpoint file or run folder", self.teacher)
+        resolve_checkpoint(self.teacher, key="teacher")
         check(self.lambda_inv >= 0, "lambda_inv", ">= 0", self.lambda_inv)
         check(self.lambda_anchor >= 0, "lambda_anchor", ">= 0", self.lambda_anchor)
         check(len(self.curriculum) > 0 and all(0.0 <= float(r) <= 1.0 for r in self.curriculum), "curriculum",
@@ -75,7 +72,7 @@ class RobustConfig(TrainConfig):
               "1 (the curriculum sets corruption_prob on the collector's env in this process)", self.collector_workers)
 
     def teacher_path(self):
-        return resolve_checkpoint(self.teacher)
+        return resolve_checkpoint(self.teacher, key="teacher")
 
 
 def make_robust_env(cfg: RobustConfig, num_envs: int | None = None, seed: int | None = None):

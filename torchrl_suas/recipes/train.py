@@ -240,13 +240,14 @@ class TrainConfig(RecipeConfig):
         return self.num_envs * self.rollout_steps
 
 
-def resolve_checkpoint(path: str | Path) -> Path:
-    """A checkpoint file, or ``<run folder>/checkpoints/latest.pt``; ConfigError if neither exists."""
+def resolve_checkpoint(path: str | Path, key: str = "resume") -> Path:
+    """A checkpoint file, or ``<run folder>/checkpoints/latest.pt``; a ConfigError naming ``key`` if
+    neither exists."""
     path = Path(path)
     if path.is_dir():
         path = path / "checkpoints" / "latest.pt"
     if not path.is_file():
-        raise ConfigError(f"resume: must be an existing checkpoint file or run folder, got {str(path)!r}")
+        raise ConfigError(f"{key}: must be an existing checkpoint file or run folder, got {str(path)!r}")
     return path
 
 
