@@ -12,7 +12,8 @@ from torchrl_suas.recipes.evaluate import EvalConfig, run, summarise
 
 def test_evaluate_writes_outputs(tmp_path):
     cfg = parse_config(EvalConfig, [f"run_dir={tmp_path}", "episodes=3", "env.horizon=60", "progress=false",
-                                    "policies=[no_control,random]", "max_batch=2"])
+                                    "policies=[no_control,random]", "max_batch=2",
+                                    "corruption_probs=[0.0]"])
     out = run(cfg)
     for name in ("config.yaml", "episodes.csv", "episodes.json", "summary.csv", "summary.md", "fig3_safety_vs_R.png"):
         assert (tmp_path / name).is_file(), name
@@ -25,10 +26,19 @@ def test_evaluate_writes_outputs(tmp_path):
 
 
 def test_evaluation_is_deterministic(tmp_path):
-    args = ["episodes=2", "env.horizon=80", "progress=false", "policies=[random]", "plot=false"]
+    args = ["episodes=2", "env.horizon=80", "progress=false", "policies=[random]", "plot=false",
+            "corruption_probs=[0.0,1.0]"]
     a = run(parse_config(EvalConfig, args + [f"run_dir={tmp_path / 'a'}"]))["summary"]
     b = run(parse_config(EvalConfig, args + [f"run_dir={tmp_path / 'b'}"]))["summary"]
     assert a == b
+
+
+def test_default_config_is_the_shipped_sweep():
+    """The README's main job: shipped nominal and robust, the paper's R grid, the nominal teacher."""
+    cfg = parse_config(EvalConfig, [])
+    assert cfg.policies == ["nominal", "robust"] and cfg.teacher == "nominal" and cfg.attack == "first_order"
+    assert cfg.corruption_probs == [round(0.05 * i, 2) for i in range(21)]
+    assert 21 * cfg.episodes <= cfg.max_batch  # one batched rollout per policy
 
 
 def test_summary_statistics_by_hand():

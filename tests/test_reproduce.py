@@ -2,6 +2,8 @@
 
 import csv
 
+import pytest
+
 from torchrl_suas.recipes.config import parse_config
 from torchrl_suas.recipes.reproduce import POLICIES, ReproduceConfig, run
 from torchrl_suas.recipes.stages import completed
@@ -37,3 +39,24 @@ def test_quick_reproduction_and_restart(tmp_path):
     assert {s["policy"] for s in out["summary"]} == {"robust", "neither"}
     assert (tmp_path / "ablate" / "fig5_ablation.png").is_file()
     assert (tmp_path / "ablate" / "seed0" / "neither" / "checkpoints" / "final.pt").is_file()
+
+
+def test_stage_plan_of_the_paper_preset_by_hand():
+    from torchrl_suas.recipes.reproduce import stage_plan
+
+    plan = stage_plan(parse_config(ReproduceConfig, ["preset=paper"]), [0, 1])
+    assert list(plan)[:6] == ["seed0/nominal", "seed0/robust", "seed0/inv_only", "seed0/anchor_only",
+                              "seed0/neither", "seed0/eval"] and len(plan) == 12
+    assert plan["seed0/nominal"] == pytest.approx(588.235) and plan["seed1/neither"] == pytest.approx(1000.0)
+    assert plan["seed0/eval"] == pytest.approx(5 * 100 * 21 * 0.28)  # 5 policies x 21 R x 100 episodes x 0.28 s
+
+
+def test_pipeline_progress_counts_stages_and_drops_skipped_ones(tmp_path):
+    from torchrl_suas.recipes.stages import PipelineProgress, run_stage
+
+    progress = PipelineProgress({"a": 10.0, "b": 30.0}, enabled=False)
+    run_stage("a", tmp_path / "a", {"x": 1}, lambda: {}, log=lambda m: None, progress=progress)
+    assert progress.work_done == 10 and progress.total == 40 and progress.done_stages == 1
+    progress = PipelineProgress({"a": 10.0, "b": 30.0}, enabled=False)
+    run_stage("a", tmp_path / "a", {"x": 1}, lambda: {}, log=lambda m: None, progress=progress)  # skipped
+    assert progress.work_done == 0 and progress.total == 30

@@ -14,7 +14,8 @@ from pathlib import Path
 
 from torchrl_suas.recipes import report
 from torchrl_suas.recipes.common import prepare_run
-from torchrl_suas.recipes.reproduce import ReproduceConfig, run_seed
+from torchrl_suas.recipes.reproduce import ReproduceConfig, run_seed, stage_plan
+from torchrl_suas.recipes.stages import PipelineProgress
 from torchrl_suas.recipes.train import resolve_checkpoint
 
 ABLATION_POLICIES = ("robust", "inv_only", "anchor_only", "neither")
@@ -39,8 +40,12 @@ def run(cfg: AblateConfig) -> dict:
         cfg.run_dir = str(Path("outputs") / f"ablate-{cfg.preset}")
     root = prepare_run(cfg, "ablate")
     full = str(resolve_checkpoint(cfg.full)) if cfg.full else ""
-    records, _ = run_seed(cfg, root, int(cfg.resolved("seeds")[0]), teacher=str(resolve_checkpoint(cfg.teacher)),
-                          full=full, policies=ABLATION_POLICIES)
+    seed = int(cfg.resolved("seeds")[0])
+    progress = PipelineProgress(stage_plan(cfg, [seed], train_nominal=False, train_full=not full,
+                                           policies=ABLATION_POLICIES), enabled=cfg.progress, desc="ablate")
+    records, _ = run_seed(cfg, root, seed, teacher=str(resolve_checkpoint(cfg.teacher)),
+                          full=full, policies=ABLATION_POLICIES, progress=progress)
+    progress.close()
     summary = report.combine_seeds([records[-1]["result"]["summary"]])
     report.write_results_csv(summary, root / "results.csv")
     (root / "results.md").write_text(report.results_table(summary) + "\n")

@@ -1,7 +1,10 @@
 """Evaluation recipe: safety of policies over a grid of corruption rates R (the paper's Fig. 3).
 
-``torchrl-suas evaluate policies=[no_control,path/to/checkpoint.pt] episodes=100
-corruption_probs=[0,0.05,...,1] attack=first_order teacher=path/to/nominal.pt``
+``torchrl-suas evaluate`` (the default config, the README's main job) sweeps the shipped ``nominal``
+and ``robust`` policies over the paper's grid R = 0, 0.05, ..., 1 with 40 episodes per R, attacked by
+the first-order adversary of the shipped nominal teacher's critic. The paper's protocol is the same
+with ``episodes=100``; any other sweep is a few overrides away, e.g. ``torchrl-suas evaluate
+policies=[no_control,path/to/checkpoint.pt] corruption_probs=[0,0.5,1] teacher=path/to/nominal.pt``.
 
 Every (R, episode) pair of a sweep is one airspace of a batched rollout (``max_batch`` airspaces per
 rollout), with R set per airspace in :class:`~torchrl_suas.transforms.GPSSpoofTransform`; so the paper's
@@ -33,18 +36,19 @@ from torchrl_suas.recipes.config import RecipeConfig, check
 
 BASELINES = ("no_control", "random")
 ATTACK_TARGETS = ("teacher", "policy_critic", "policy_actor")
+PAPER_GRID = [round(0.05 * i, 2) for i in range(21)]  # Sec. IV-B: R = 0, 0.05, ..., 1
 SUMMARY_METRICS = ("nmac_events", "min_separation", "nmac_time", "los_events", "completed_flights", "mean_delay")
 
 
 @dataclass
 class EvalConfig(RecipeConfig):
-    policies: list = field(default_factory=lambda: ["no_control"])
+    policies: list = field(default_factory=lambda: ["nominal", "robust"])  # shipped names, baselines or files
     labels: list = field(default_factory=list)  # display names (default: the policy strings)
-    episodes: int = 100
-    corruption_probs: list = field(default_factory=lambda: [0.0])
+    episodes: int = 40  # per R; the paper's protocol is 100 (about 10 min per policy on 2 cores)
+    corruption_probs: list = field(default_factory=lambda: list(PAPER_GRID))
     attack: str = "first_order"
     attack_target: str = "teacher"  # whose gradient: teacher (paper) | policy_critic | policy_actor
-    teacher: str = ""  # checkpoint whose critic drives gradient attacks (the nominal teacher)
+    teacher: str = "nominal"  # checkpoint (or shipped name) whose critic drives gradient attacks
     greedy: bool = True
     max_batch: int = 1050
     eval_seed: int = 20_000

@@ -44,7 +44,7 @@ def _spec(cfg) -> dict:
 
 
 def training_stage(name: str, recipe: str, folder: Path, settings: dict[str, Any], common: dict[str, Any],
-                   log=print) -> dict:
+                   log=print, progress=None) -> dict:
     """Train (or resume, or skip) one policy with recipe ``train`` or ``robust`` in ``folder``."""
     if recipe == "train":
         from torchrl_suas.recipes.train import TrainConfig as schema
@@ -64,7 +64,7 @@ def training_stage(name: str, recipe: str, folder: Path, settings: dict[str, Any
                 "agent_transitions_per_s": summary["agent_transitions_per_s"],
                 "command": "torchrl-suas " + recipe + " " + " ".join(overrides)}
 
-    return run_stage(name, folder, spec, go, log=log)
+    return run_stage(name, folder, spec, go, log=log, progress=progress)
 
 
 def _resume_or_start(folder: Path, schema, overrides, cfg, run, log):
@@ -83,7 +83,7 @@ def _resume_or_start(folder: Path, schema, overrides, cfg, run, log):
 
 
 def evaluation_stage(name: str, folder: Path, policies: dict[str, str], teacher: str, settings: dict[str, Any],
-                     common: dict[str, Any], log=print) -> dict:
+                     common: dict[str, Any], log=print, progress=None) -> dict:
     """Evaluate ``policies`` (label -> checkpoint or baseline name) over the R grid in ``folder``."""
     from torchrl_suas.recipes.evaluate import EvalConfig, run
 
@@ -98,4 +98,4 @@ def evaluation_stage(name: str, folder: Path, policies: dict[str, str], teacher:
         return {"summary_csv": str(folder / "summary.csv"), "episodes_csv": str(folder / "episodes.csv"),
                 "command": "torchrl-suas evaluate " + " ".join(overrides), "summary": out["summary"]}
 
-    return run_stage(name, folder, {"recipe": "evaluate", **_spec(cfg)}, go, log=log)
+    return run_stage(name, folder, {"recipe": "evaluate", **_spec(cfg)}, go, log=log, progress=progress)

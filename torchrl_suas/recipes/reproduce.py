@@ -24,9 +24,9 @@ from pathlib import Path
 
 from torchrl_suas.recipes.common import prepare_run
 from torchrl_suas.recipes.config import RecipeConfig, check, to_yaml
+from torchrl_suas.recipes.evaluate import PAPER_GRID
 from torchrl_suas.recipes.pipeline import VARIANTS, evaluation_stage, training_stage
 
-PAPER_GRID = [round(0.05 * i, 2) for i in range(21)]
 PRESETS = {
     # a smoke run: minutes on 2 cores; its numbers are not the paper's
     "quick": dict(seeds=[0], total_agent_transitions=3000, episodes=2, corruption_probs=[0.0, 0.5, 1.0],
@@ -36,6 +36,9 @@ PRESETS = {
                   train={}, train_env={}, eval_env={}),
 }
 POLICIES = ("nominal", "robust", "inv_only", "anchor_only", "neither")
+#: Seconds per unit of work on the 2-core reference machine (README, Performance), for the ETA only:
+#: per agent-transition of phase 1 / phase 2, and per simulated second of an evaluation episode.
+COST_PER_UNIT = {"train": 1 / 3400, "robust": 1 / 2000, "episode_s": 0.28 / 1000}
 
 
 @dataclass
@@ -77,8 +80,27 @@ def _log(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
+def stage_plan(cfg, seeds, train_nominal: bool = True, train_full: bool = True,
+               policies: tuple[str, ...] = POLICIES) -> dict[str, float]:
+    """Estimated seconds of every stage of :func:`run_seed` over ``seeds`` (the pipeline's ETA)."""
+    from torchrl_suas.envs import ScenarioConfig
+
+    budget = cfg.resolved("total_agent_transitions")
+    horizon = {**PRESETS[cfg.preset]["eval_env"], **cfg.env}.get("horizon", ScenarioConfig.horizon)
+    names = ["robust"] * train_full + list(cfg.variants)
+    evaluated = [p for p in ("nominal", *names) if p in policies]
+    plan = {}
+    for seed in seeds:
+        if train_nominal:
+            plan[f"seed{seed}/nominal"] = budget * COST_PER_UNIT["train"]
+        plan.update({f"seed{seed}/{name}": budget * COST_PER_UNIT["robust"] for name in names})
+        plan[f"seed{seed}/eval"] = (len(evaluated) * cfg.resolved("episodes") * len(cfg.resolved("corruption_probs"))
+                                    * horizon * COST_PER_UNIT["episode_s"])
+    return plan
+
+
 def run_seed(cfg, root: Path, seed: int, teacher: str = "", full: str = "",
-             policies: tuple[str, ...] = POLICIES) -> list[dict]:
+             policies: tuple[str, ...] = POLICIES, progress=None) -> list[dict]:
     """Stages 1-4 for one training seed; returns their records (the last is the evaluation).
 
     ``teacher`` / ``full``: existing checkpoints to use instead of training the nominal / robust
@@ -92,7 +114,8 @@ def run_seed(cfg, root: Path, seed: int, teacher: str = "", full: str = "",
               "env": {**cfg.env, **preset["train_env"], **cfg.train_env}, **preset["train"], **cfg.train}
     records = []
     if not teacher:
-        records.append(training_stage(f"seed{seed}/nominal", "train", folder / "nominal", {}, common, log=_log))
+        records.append(training_stage(f"seed{seed}/nominal", "train", folder / "nominal", {}, common, log=_log,
+                                      progress=progress))
         teacher = records[-1]["result"]["checkpoint"]
     checkpoints = {"nominal": teacher}
     for variant in ["full", *cfg.variants]:
@@ -101,7 +124,7 @@ def run_seed(cfg, root: Path, seed: int, teacher: str = "", full: str = "",
             checkpoints[name] = full
             continue
         rec = training_stage(f"seed{seed}/{name}", "robust", folder / name, {"teacher": teacher, **VARIANTS[variant]},
-                             common, log=_log)
+                             common, log=_log, progress=progress)
         records.append(rec)
         checkpoints[name] = rec["result"]["checkpoint"]
     sweep = {"episodes": cfg.resolved("episodes"), "corruption_probs": cfg.resolved("corruption_probs"),
@@ -111,7 +134,7 @@ def run_seed(cfg, root: Path, seed: int, teacher: str = "", full: str = "",
                    "eval_seed": 20_000 + 1000 * seed}
     evaluated = {k: v for k, v in checkpoints.items() if k in policies}
     records.append(evaluation_stage(f"seed{seed}/eval", folder / "eval", evaluated, teacher, sweep, eval_common,
-                                    log=_log))
+                                    log=_log, progress=progress))
     return records, checkpoints
 
 
@@ -121,12 +144,17 @@ def run(cfg: ReproduceConfig) -> dict:
     if not cfg.run_dir:  # a fixed folder, so that the same command continues an interrupted run
         cfg.run_dir = str(Path("outputs") / f"reproduce-{cfg.preset}")
     root = prepare_run(cfg, "reproduce")
+    from torchrl_suas.recipes.stages import PipelineProgress
+
+    seeds = [int(s) for s in cfg.resolved("seeds")]
+    progress = PipelineProgress(stage_plan(cfg, seeds), enabled=cfg.progress, desc="reproduce")
     stages, summaries, first = [], [], None
-    for seed in cfg.resolved("seeds"):
-        records, checkpoints = run_seed(cfg, root, int(seed))
+    for seed in seeds:
+        records, checkpoints = run_seed(cfg, root, seed, progress=progress)
         first = first or checkpoints
         stages += records
         summaries.append(records[-1]["result"]["summary"])
+    progress.close()
     summary = report.combine_seeds(summaries)
     report.write_results_csv(summary, root / "results.csv")
     (root / "results.md").write_text(report.results_table(summary) + "\n")

@@ -47,18 +47,65 @@ def completed(folder: Path, spec: dict) -> dict | None:
     return record if record.get("hash") == spec_hash(spec) else None
 
 
-def run_stage(name: str, folder: Path, spec: dict, fn: Callable[[], dict], log=print) -> dict:
+class PipelineProgress:
+    """One progress display for a whole pipeline: the running stage and an ETA over all stages.
+
+    ``plan`` maps each stage name to its estimated cost (seconds on a 2-core CPU, from the rates in
+    the README's performance table). The bar counts estimated seconds of work done; a skipped stage
+    leaves the total, so tqdm's ETA is calibrated on the stages that actually ran. Each stage's own bar
+    (training: reward, NMAC rate, losses; evaluation: episodes) sits below it with the live metrics.
+    """
+
+    def __init__(self, plan: dict[str, float], enabled: bool = True, desc: str = "pipeline"):
+        from tqdm.auto import tqdm
+
+        self.plan, self.desc = dict(plan), desc
+        self.bar = tqdm(total=round(sum(self.plan.values())), desc=desc, unit="est-s", position=0, leave=True,
+                        disable=not enabled, dynamic_ncols=True,
+                        bar_format="{desc}: {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}]{postfix}")
+        self.total, self.work_done, self.done_stages = self.bar.total, 0, 0
+
+    def skipped(self, name: str) -> None:
+        self.total -= round(self.plan.get(name, 0.0))
+        self.bar.total = self.total
+        self._count(name, 0.0)
+
+    def started(self, name: str) -> None:
+        self.bar.set_description_str(f"{self.desc} [{name}]")
+        self.bar.set_postfix_str(f"stage {self.done_stages + 1}/{len(self.plan)}")
+
+    def finished(self, name: str) -> None:
+        self._count(name, self.plan.get(name, 0.0))
+
+    def _count(self, name: str, work: float) -> None:
+        self.done_stages += 1
+        self.work_done += round(work)
+        self.bar.update(round(work))
+        self.bar.set_postfix_str(f"{self.done_stages}/{len(self.plan)} stages done (last: {name})")
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def run_stage(name: str, folder: Path, spec: dict, fn: Callable[[], dict], log=print,
+              progress: PipelineProgress | None = None) -> dict:
     """Run ``fn`` unless ``folder`` already holds this stage with the same spec; returns its record."""
     folder = Path(folder)
     record = completed(folder, spec)
     if record is not None:
         log(f"[{name}] up to date (skipped; {record['wall_s']:.0f} s when it ran)")
+        if progress is not None:
+            progress.skipped(name)
         return record
     log(f"[{name}] running")
+    if progress is not None:
+        progress.started(name)
     start = time.perf_counter()
     result = fn()
     record = {"stage": name, "hash": spec_hash(spec), "spec": spec, "result": result,
               "wall_s": time.perf_counter() - start, "finished": time.strftime("%Y-%m-%d %H:%M:%S")}
     write_json_atomic(folder / MARKER, record)
     log(f"[{name}] done in {record['wall_s']:.0f} s")
+    if progress is not None:
+        progress.finished(name)
     return record
