@@ -39,6 +39,9 @@ def test_default_config_is_the_shipped_sweep():
     assert cfg.policies == ["nominal", "robust"] and cfg.teacher == "nominal" and cfg.attack == "first_order"
     assert cfg.corruption_probs == [round(0.05 * i, 2) for i in range(21)]
     assert 21 * cfg.episodes <= cfg.max_batch  # one batched rollout per policy
+    assert parse_config(EvalConfig, ["policy=robust"]).policies == ["robust"]
+    with pytest.raises(ConfigError, match="policies"):
+        parse_config(EvalConfig, ["policy=nope"])
 
 
 def test_summary_statistics_by_hand():

@@ -60,3 +60,20 @@ def test_pipeline_progress_counts_stages_and_drops_skipped_ones(tmp_path):
     progress = PipelineProgress({"a": 10.0, "b": 30.0}, enabled=False)
     run_stage("a", tmp_path / "a", {"x": 1}, lambda: {}, log=lambda m: None, progress=progress)  # skipped
     assert progress.work_done == 0 and progress.total == 30
+
+
+def test_claims_section_states_agree_and_differ():
+    from torchrl_suas.recipes.report import claims_section
+
+    def row(policy, r, nmac, sep, sem=0.1):
+        return {"policy": policy, "R": r, "nmac_events_mean": nmac, "nmac_events_std": 0.0, "nmac_events_sem": sem,
+                "min_separation_mean": sep}
+
+    summary = [row("nominal", 0.0, 0.0, 200), row("robust", 0.0, 0.05, 210),
+               row("nominal", 0.5, 1.0, 60), row("robust", 0.5, 0.2, 130),
+               row("nominal", 0.95, 7.0, 7), row("robust", 0.95, 7.4, 16)]
+    lines = claims_section(summary).splitlines()
+    assert "**agree** (<= 0.2)" in lines[2]  # robust worst 0.05 for R <= 0.35
+    assert "**differ** on the ordering" in lines[3]  # 7.4 > 7.0 at R = 0.95
+    assert "**agree** (within one s.e.)" in lines[4]
+    assert "not at R = 0.95 | **differ**" in lines[5] and "not at R = - | **agree**" in lines[6]

@@ -43,6 +43,7 @@ SUMMARY_METRICS = ("nmac_events", "min_separation", "nmac_time", "los_events", "
 @dataclass
 class EvalConfig(RecipeConfig):
     policies: list = field(default_factory=lambda: ["nominal", "robust"])  # shipped names, baselines or files
+    policy: str = ""  # shorthand for policies=[<policy>], e.g. policy=robust
     labels: list = field(default_factory=list)  # display names (default: the policy strings)
     episodes: int = 40  # per R; the paper's protocol is 100 (about 10 min per policy on 2 cores)
     corruption_probs: list = field(default_factory=lambda: list(PAPER_GRID))
@@ -56,6 +57,8 @@ class EvalConfig(RecipeConfig):
 
     def __post_init__(self):
         super().__post_init__()
+        if self.policy:
+            self.policies = [self.policy]
         check(len(self.policies) > 0, "policies", "a non-empty list", self.policies)
         check(self.episodes >= 1, "episodes", ">= 1", self.episodes)
         check(len(self.corruption_probs) > 0 and all(0.0 <= float(r) <= 1.0 for r in self.corruption_probs),

@@ -23,8 +23,9 @@ VARIANTS: dict[str, dict[str, float]] = {
     "neither": {"lambda_inv": 0.0, "lambda_anchor": 0.0},
 }
 
-#: Fields that do not change a stage's outputs (excluded from its hash).
-_VOLATILE = ("run_dir", "resume", "progress", "threads", "logger", "device")
+#: Fields that do not change a stage's outputs (excluded from its hash); ``policy`` is an alias that
+#: ``EvalConfig`` resolves into ``policies``.
+_VOLATILE = ("run_dir", "resume", "progress", "threads", "logger", "device", "policy")
 
 
 def _overrides(values: dict[str, Any], prefix: str = "") -> list[str]:
