@@ -60,6 +60,17 @@ def greedy_actions(model, batch: dict) -> list:
     return actions.masked_fill(~batch["mask"], -1).tolist()
 
 
+def training_log_summary(run_dir: Path, last: int = 5) -> dict[str, float]:
+    """Mean of the last ``last`` logged values of every scalar in a run's CSV logs (``logs/**.csv``)."""
+    out = {}
+    for path in sorted(Path(run_dir).glob("logs/**/scalars/**/*.csv")):
+        rows = [line.split(",") for line in path.read_text().splitlines() if line.strip()]
+        values = [float(r[1]) for r in rows[-last:] if len(r) > 1]
+        if values:
+            out[f"{path.parent.name}/{path.stem}"] = sum(values) / len(values)
+    return out
+
+
 def export_policy(checkpoint: str | Path, name: str, command: str, extra: dict | None = None) -> Path:
     """Copy the weights of a training ``checkpoint`` into the package as policy ``name``."""
     from torchrl_suas.envs import AirspaceEnv
@@ -74,7 +85,9 @@ def export_policy(checkpoint: str | Path, name: str, command: str, extra: dict |
     model = load_actor_critic(out, AirspaceEnv(batch_size=[batch["mask"].shape[0]]))
     record = {"name": name, "source_checkpoint": str(checkpoint), "command": command,
               "recipe": payload["metadata"].get("recipe"), "config": state.get("config"),
-              "counters": state.get("counters"), "reference_greedy_actions": greedy_actions(model, batch),
+              "counters": state.get("counters"),
+              "training_log_summary": training_log_summary(Path(checkpoint).resolve().parent.parent),
+              "reference_greedy_actions": greedy_actions(model, batch),
               **(extra or {})}
     (PRETRAINED_DIR / f"{name}.json").write_text(json.dumps(record, indent=1, default=str))
     return out
