@@ -77,3 +77,13 @@ def test_claims_section_states_agree_and_differ():
     assert "**differ** on the ordering" in lines[3]  # 7.4 > 7.0 at R = 0.95
     assert "**agree** (within one s.e.)" in lines[4]
     assert "not at R = 0.95 | **differ**" in lines[5] and "not at R = - | **agree**" in lines[6]
+
+
+def test_wide_table_has_one_column_per_policy():
+    from torchrl_suas.recipes.report import wide_table
+
+    summary = [{"policy": p, "R": r, "nmac_events_mean": m, "nmac_events_std": 0.5}
+               for p, r, m in [("nominal", 0.0, 0.0), ("robust", 0.0, 1.0), ("nominal", 0.5, 2.0)]]
+    lines = wide_table(summary, "nmac_events").splitlines()
+    assert lines[0] == "| R | nominal | robust |"
+    assert lines[2] == "| 0.00 | 0.00 ± 0.50 | 1.00 ± 0.50 |" and lines[3] == "| 0.50 | 2.00 ± 0.50 |  |"

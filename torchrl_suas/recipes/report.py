@@ -42,6 +42,19 @@ def results_table(summary: list[dict], metrics=TABLE_METRICS) -> str:
     return markdown_table(sorted(summary, key=lambda s: (s["policy"], s["R"])), metrics)
 
 
+def wide_table(summary: list[dict], metric: str, policies=None, digits: int = 2) -> str:
+    """Markdown table of one metric (mean ± std), one row per R and one column per policy."""
+    policies = list(policies or dict.fromkeys(s["policy"] for s in summary))
+    cells = {(s["policy"], round(s["R"], 6)): s for s in summary}
+    grid = sorted({r for _, r in cells})
+    lines = ["| R | " + " | ".join(policies) + " |", "|---|" + "---|" * len(policies)]
+    for r in grid:
+        row = [f"{cells[p, r][f'{metric}_mean']:.{digits}f} ± {cells[p, r][f'{metric}_std']:.{digits}f}"
+               if (p, r) in cells else "" for p in policies]
+        lines.append(f"| {r:.2f} | " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
 def write_results_csv(summary: list[dict], path: Path) -> None:
     keys = ["policy", "R", "episodes", "seeds"] + [f"{m}_{s}" for m in SUMMARY_METRICS for s in ("mean", "std", "sem")]
     with open(path, "w", newline="") as f:
@@ -171,6 +184,14 @@ Versions: {versions()}
 ## Results (mean ± std; {'across seeds' if summary and summary[0].get('seeds', 1) > 1 else 'across episodes'})
 
 {results_table(summary)}
+
+### NMAC events per episode
+
+{wide_table(summary, "nmac_events")}
+
+### Minimum separation [m]
+
+{wide_table(summary, "min_separation", digits=0)}
 
 ## The paper's claims and ours
 
