@@ -1,6 +1,7 @@
 """`reproduce preset=quick` end to end (the CI smoke run of every recipe), and its restartability."""
 
 import csv
+import json
 
 import pytest
 
@@ -35,10 +36,16 @@ def test_quick_reproduction_and_restart(tmp_path):
     seed0 = tmp_path / "seed0"
     out = ablate(parse_config(AblateConfig, ["preset=quick", f"run_dir={tmp_path / 'ablate'}", "progress=false",
                                              f"teacher={seed0 / 'nominal'}", f"full={seed0 / 'robust'}",
-                                             "variants=[neither]"]))
-    assert {s["policy"] for s in out["summary"]} == {"robust", "neither"}
+                                             "variants=[anchor_only,neither]", "workers=2"]))
+    assert {s["policy"] for s in out["summary"]} == {"robust", "anchor_only", "neither"}
     assert (tmp_path / "ablate" / "fig5_ablation.png").is_file()
-    assert (tmp_path / "ablate" / "seed0" / "neither" / "checkpoints" / "final.pt").is_file()
+    # the variants trained in two parallel processes are the same stages as reproduce's serial ones
+    # (up to how the teacher was named: a run folder here, its final checkpoint there)
+    for variant in ("anchor_only", "neither"):
+        parallel = json.loads((tmp_path / "ablate" / "seed0" / variant / "stage.json").read_text())["spec"]
+        serial = json.loads((seed0 / variant / "stage.json").read_text())["spec"]
+        assert {**parallel, "teacher": None} == {**serial, "teacher": None}, variant
+        assert (tmp_path / "ablate" / "seed0" / variant / "checkpoints" / "final.pt").is_file()
 
 
 def test_stage_plan_of_the_paper_preset_by_hand():

@@ -60,6 +60,7 @@ class ReproduceConfig(RecipeConfig):
     train: dict = field(default_factory=dict)
     train_env: dict = field(default_factory=dict)
     variants: list = field(default_factory=lambda: ["inv_only", "anchor_only", "neither"])
+    workers: int = 1
 
     def __post_init__(self):
         super().__post_init__()
@@ -69,6 +70,7 @@ class ReproduceConfig(RecipeConfig):
         check(self.total_agent_transitions >= 0, "total_agent_transitions", ">= 0 (0: the preset's)",
               self.total_agent_transitions)
         check(self.episodes >= 0, "episodes", ">= 0 (0: the preset's)", self.episodes)
+        check(self.workers >= 1, "workers", ">= 1", self.workers)
 
     def resolved(self, name: str):
         """A field's value, or the preset's when the field is empty / zero."""
@@ -118,13 +120,11 @@ def run_seed(cfg, root: Path, seed: int, teacher: str = "", full: str = "",
                                       progress=progress))
         teacher = records[-1]["result"]["checkpoint"]
     checkpoints = {"nominal": teacher}
-    for variant in ["full", *cfg.variants]:
-        name = "robust" if variant == "full" else variant
-        if variant == "full" and full:
-            checkpoints[name] = full
-            continue
-        rec = training_stage(f"seed{seed}/{name}", "robust", folder / name, {"teacher": teacher, **VARIANTS[variant]},
-                             common, log=_log, progress=progress)
+    if full:
+        checkpoints["robust"] = full
+    jobs = {("robust" if v == "full" else v): {"teacher": teacher, **VARIANTS[v]}
+            for v in ["full", *cfg.variants] if not (v == "full" and full)}
+    for name, rec in _phase2_stages(cfg, folder, seed, jobs, common, progress).items():
         records.append(rec)
         checkpoints[name] = rec["result"]["checkpoint"]
     sweep = {"episodes": cfg.resolved("episodes"), "corruption_probs": cfg.resolved("corruption_probs"),
@@ -136,6 +136,32 @@ def run_seed(cfg, root: Path, seed: int, teacher: str = "", full: str = "",
     records.append(evaluation_stage(f"seed{seed}/eval", folder / "eval", evaluated, teacher, sweep, eval_common,
                                     log=_log, progress=progress))
     return records, checkpoints
+
+
+def _phase2_stages(cfg, folder: Path, seed: int, jobs: dict, common: dict, progress) -> dict[str, dict]:
+    """The robust training stages (all depend on the teacher only): one after another, or in
+    ``cfg.workers`` processes with one torch thread each (several single-thread trainings use the
+    cores better than one multi-thread training). The stage records are the same either way."""
+    stage = {name: (f"seed{seed}/{name}", "robust", folder / name, settings) for name, settings in jobs.items()}
+    if cfg.workers <= 1 or len(jobs) <= 1:
+        return {name: training_stage(*args, common, log=_log, progress=progress) for name, args in stage.items()}
+    import multiprocessing
+    import time
+    from concurrent.futures import ProcessPoolExecutor
+
+    quiet = {**common, "threads": 1, "progress": False}
+    start = time.strftime("%Y-%m-%d %H:%M:%S")
+    if progress is not None:
+        progress.started(" + ".join(args[0] for args in stage.values()))
+    with ProcessPoolExecutor(cfg.workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = {name: pool.submit(training_stage, *args, quiet, log=_log) for name, args in stage.items()}
+        records = {}
+        for name, future in futures.items():
+            records[name] = future.result()
+            if progress is not None:  # a record finished before this pipeline started was skipped
+                ran = records[name]["finished"] >= start
+                progress.finished(stage[name][0]) if ran else progress.skipped(stage[name][0])
+    return records
 
 
 def run(cfg: ReproduceConfig) -> dict:
