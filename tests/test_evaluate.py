@@ -33,6 +33,14 @@ def test_evaluation_is_deterministic(tmp_path):
     assert a == b
 
 
+def test_parallel_evaluation_equals_serial(tmp_path):
+    args = ["episodes=2", "env.horizon=80", "progress=false", "policies=[nominal,random]", "plot=false",
+            "corruption_probs=[0.0,1.0]"]
+    serial = run(parse_config(EvalConfig, args + ["workers=1", f"run_dir={tmp_path / 's'}"]))["summary"]
+    parallel = run(parse_config(EvalConfig, args + ["workers=2", f"run_dir={tmp_path / 'p'}"]))["summary"]
+    assert parallel == serial and [s["policy"] for s in parallel] == ["nominal"] * 2 + ["random"] * 2
+
+
 def test_default_config_is_the_shipped_sweep():
     """The README's main job: shipped nominal and robust, the paper's R grid, the nominal teacher."""
     cfg = parse_config(EvalConfig, [])

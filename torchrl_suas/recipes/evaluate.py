@@ -21,6 +21,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -54,6 +55,7 @@ class EvalConfig(RecipeConfig):
     max_batch: int = 1050
     eval_seed: int = 20_000
     plot: bool = True
+    workers: int = 0  # processes evaluating policies in parallel; 0: one per policy, up to the CPU count
 
     def __post_init__(self):
         super().__post_init__()
@@ -65,6 +67,7 @@ class EvalConfig(RecipeConfig):
               "corruption_probs", "a non-empty list of values in [0, 1]", self.corruption_probs)
         check(self.attack_target in ATTACK_TARGETS, "attack_target", f"one of {ATTACK_TARGETS}", self.attack_target)
         check(self.max_batch >= 1, "max_batch", ">= 1", self.max_batch)
+        check(self.workers >= 0, "workers", ">= 0 (0: automatic)", self.workers)
         check(not self.labels or len(self.labels) == len(self.policies), "labels",
               f"empty or one label per policy ({len(self.policies)})", self.labels)
         for p in self.policies:
@@ -239,17 +242,52 @@ def plot_safety_vs_r(summary: list[dict], path: Path, title: str = "Safety under
     return path
 
 
+def _workers(cfg: EvalConfig) -> int:
+    """How many policy-evaluation processes: ``cfg.workers``, or one per policy up to the CPU count."""
+    if cfg.device != "cpu":
+        return 1
+    wanted = cfg.workers or min(len(cfg.policies), os.cpu_count() or 1)
+    return max(1, min(wanted, len(cfg.policies)))
+
+
+def _evaluate_in_worker(cfg: EvalConfig, name: str, label: str, threads: int) -> list[dict]:
+    torch.set_num_threads(threads)
+    return evaluate_policy(cfg, name, torch.device(cfg.device), label=label)
+
+
+def _evaluate_all(cfg: EvalConfig, bar) -> list[dict]:
+    """Rows of every policy, in policy order. Policies are independent (each has its own seeded
+    rollouts), so with several workers each runs in its own process with a share of the threads."""
+    jobs = [(str(name), str(label)) for name, label in zip(cfg.policies, cfg.labels or cfg.policies)]
+    per_policy = len(cfg.corruption_probs) * cfg.episodes
+    workers = _workers(cfg)
+    if workers == 1:
+        rows = []
+        for name, label in jobs:
+            bar.set_postfix_str(label)
+            rows += evaluate_policy(cfg, name, torch.device(cfg.device), progress=bar, label=label)
+        return rows
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    threads = max(1, (cfg.threads or torch.get_num_threads()) // workers)
+    bar.set_postfix_str(f"{len(jobs)} policies in {workers} processes")
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = [pool.submit(_evaluate_in_worker, cfg, name, label, threads) for name, label in jobs]
+        rows = []
+        for future in futures:
+            rows += future.result()
+            bar.update(per_policy)
+    return rows
+
+
 def run(cfg: EvalConfig) -> dict:
     run_dir = prepare_run(cfg, "evaluate")
-    device = torch.device(cfg.device)
     total = len(cfg.policies) * len(cfg.corruption_probs) * cfg.episodes
     from tqdm.auto import tqdm
 
-    rows: list[dict] = []
     with tqdm(total=total, desc="evaluate (episodes)", disable=not cfg.progress) as bar:
-        for name, label in zip(cfg.policies, cfg.labels or cfg.policies):
-            bar.set_postfix_str(str(label))
-            rows += evaluate_policy(cfg, str(name), device, progress=bar, label=str(label))
+        rows = _evaluate_all(cfg, bar)
     summary = summarise(rows)
     _write_csv(run_dir / "episodes.csv", rows)
     (run_dir / "episodes.json").write_text(json.dumps(rows, indent=1))

@@ -24,8 +24,8 @@ VARIANTS: dict[str, dict[str, float]] = {
 }
 
 #: Fields that do not change a stage's outputs (excluded from its hash); ``policy`` is an alias that
-#: ``EvalConfig`` resolves into ``policies``.
-_VOLATILE = ("run_dir", "resume", "progress", "threads", "logger", "device", "policy")
+#: ``EvalConfig`` resolves into ``policies``, ``workers`` only spreads its policies over processes.
+_VOLATILE = ("run_dir", "resume", "progress", "threads", "logger", "device", "policy", "workers")
 
 
 def _overrides(values: dict[str, Any], prefix: str = "") -> list[str]:

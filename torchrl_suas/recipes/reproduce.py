@@ -129,7 +129,7 @@ def run_seed(cfg, root: Path, seed: int, teacher: str = "", full: str = "",
         checkpoints[name] = rec["result"]["checkpoint"]
     sweep = {"episodes": cfg.resolved("episodes"), "corruption_probs": cfg.resolved("corruption_probs"),
              "attack": "first_order", "attack_target": "teacher"}
-    eval_common = {"device": cfg.device, "threads": cfg.threads, "progress": cfg.progress,
+    eval_common = {"device": cfg.device, "threads": cfg.threads, "progress": cfg.progress, "workers": cfg.workers,
                    "env": {**preset["eval_env"], **cfg.env},
                    "eval_seed": 20_000 + 1000 * seed}
     evaluated = {k: v for k, v in checkpoints.items() if k in policies}
