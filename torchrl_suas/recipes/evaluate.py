@@ -1,7 +1,7 @@
 """Evaluation recipe: safety of policies over a grid of corruption rates R (the paper's Fig. 3).
 
 ``torchrl-suas evaluate`` (the default config, the README's main job) sweeps the shipped ``nominal``
-and ``robust`` policies over the paper's grid R = 0, 0.05, ..., 1 with 40 episodes per R, attacked by
+and ``robust`` policies over the paper's grid R = 0, 0.05, ..., 1 with 50 episodes per R, attacked by
 the first-order adversary of the shipped nominal teacher's critic. The paper's protocol is the same
 with ``episodes=100``; any other sweep is a few overrides away, e.g. ``torchrl-suas evaluate
 policies=[no_control,path/to/checkpoint.pt] corruption_probs=[0,0.5,1] teacher=path/to/nominal.pt``.
@@ -46,7 +46,7 @@ class EvalConfig(RecipeConfig):
     policies: list = field(default_factory=lambda: ["nominal", "robust"])  # shipped names, baselines or files
     policy: str = ""  # shorthand for policies=[<policy>], e.g. policy=robust
     labels: list = field(default_factory=list)  # display names (default: the policy strings)
-    episodes: int = 40  # per R; the paper's protocol is 100 (about 10 min per policy on 2 cores)
+    episodes: int = 50  # per R; the paper's protocol is 100
     corruption_probs: list = field(default_factory=lambda: list(PAPER_GRID))
     attack: str = "first_order"
     attack_target: str = "teacher"  # whose gradient: teacher (paper) | policy_critic | policy_actor
