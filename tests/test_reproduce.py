@@ -56,6 +56,8 @@ def test_stage_plan_of_the_paper_preset_by_hand():
                               "seed0/neither", "seed0/eval"] and len(plan) == 12
     assert plan["seed0/nominal"] == pytest.approx(588.235) and plan["seed1/neither"] == pytest.approx(1000.0)
     assert plan["seed0/eval"] == pytest.approx(5 * 100 * 21 * 0.28)  # 5 policies x 21 R x 100 episodes x 0.28 s
+    given = stage_plan(parse_config(ReproduceConfig, ["preset=paper"]), [0], given={"nominal": "a", "robust": "b"})
+    assert list(given) == ["seed0/inv_only", "seed0/anchor_only", "seed0/neither", "seed0/eval"]
 
 
 def test_pipeline_progress_counts_stages_and_drops_skipped_ones(tmp_path):
@@ -94,3 +96,21 @@ def test_wide_table_has_one_column_per_policy():
     lines = wide_table(summary, "nmac_events").splitlines()
     assert lines[0] == "| R | nominal | robust |"
     assert lines[2] == "| 0.00 | 0.00 ± 0.50 | 1.00 ± 0.50 |" and lines[3] == "| 0.50 | 2.00 ± 0.50 |  |"
+
+
+def test_reproduce_from_the_shipped_policies_trains_nothing(tmp_path):
+    from torchrl_suas.pretrained import shipped_path
+
+    cfg = parse_config(ReproduceConfig, ["preset=quick", "pretrained=true", f"run_dir={tmp_path}", "progress=false",
+                                         "episodes=1", "corruption_probs=[0,1]", "variants=[neither]"])
+    assert cfg.resolved("seeds") == [0]
+    out = run(cfg)
+    assert [s["stage"] for s in out["stages"]] == ["seed0/eval"]  # no training stage ran
+    assert not (tmp_path / "seed0" / "nominal").exists()
+    spec = out["stages"][0]["spec"]
+    assert spec["policies"] == [str(shipped_path(p)) for p in ("nominal", "robust", "neither")]
+    assert spec["teacher"] == str(shipped_path("nominal"))
+    assert {r["policy"] for r in out["summary"]} == {"nominal", "robust", "neither"}
+    assert (tmp_path / "report.md").is_file() and (tmp_path / "figures" / "fig5_ablation.png").is_file()
+    with pytest.raises(Exception, match="seeds"):
+        parse_config(ReproduceConfig, ["preset=paper", "pretrained=true", "seeds=[0,1]"])

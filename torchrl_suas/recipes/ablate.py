@@ -41,10 +41,10 @@ def run(cfg: AblateConfig) -> dict:
     root = prepare_run(cfg, "ablate")
     full = str(resolve_checkpoint(cfg.full)) if cfg.full else ""
     seed = int(cfg.resolved("seeds")[0])
-    progress = PipelineProgress(stage_plan(cfg, [seed], train_nominal=False, train_full=not full,
-                                           policies=ABLATION_POLICIES), enabled=cfg.progress, desc="ablate")
-    records, _ = run_seed(cfg, root, seed, teacher=str(resolve_checkpoint(cfg.teacher)),
-                          full=full, policies=ABLATION_POLICIES, progress=progress)
+    given = {"nominal": str(resolve_checkpoint(cfg.teacher)), **({"robust": full} if full else {})}
+    progress = PipelineProgress(stage_plan(cfg, [seed], given, policies=ABLATION_POLICIES),
+                                enabled=cfg.progress, desc="ablate")
+    records, _ = run_seed(cfg, root, seed, given, policies=ABLATION_POLICIES, progress=progress)
     progress.close()
     summary = report.combine_seeds([records[-1]["result"]["summary"]])
     report.write_results_csv(summary, root / "results.csv")

@@ -49,7 +49,9 @@ class ReproduceConfig(RecipeConfig):
     episodes, corruption_probs: the evaluation sweep. train: extra overrides of every training stage
     (e.g. ``train.num_envs=32``); train_env: scenario overrides for training only (evaluation always
     uses ``env`` on top of the preset's evaluation scenario: the paper scenario for ``paper``, a 300 s
-    horizon for ``quick``). variants: ablations to train besides ``full``.
+    horizon for ``quick``). variants: ablations to train besides ``full``. workers: processes for
+    the phase-2 trainings and the sweep. pretrained: do not train (stages 1-3); sweep the shipped
+    policies instead (the ``paper`` preset's training seed 0), then write the figures and report.
     """
 
     preset: str = "quick"
@@ -61,6 +63,7 @@ class ReproduceConfig(RecipeConfig):
     train_env: dict = field(default_factory=dict)
     variants: list = field(default_factory=lambda: ["inv_only", "anchor_only", "neither"])
     workers: int = 1
+    pretrained: bool = False
 
     def __post_init__(self):
         super().__post_init__()
@@ -71,6 +74,10 @@ class ReproduceConfig(RecipeConfig):
               self.total_agent_transitions)
         check(self.episodes >= 0, "episodes", ">= 0 (0: the preset's)", self.episodes)
         check(self.workers >= 1, "workers", ">= 1", self.workers)
+        if self.pretrained and not self.seeds:
+            self.seeds = [0]
+        check(not self.pretrained or [int(s) for s in self.resolved("seeds")] == [0], "seeds",
+              "[0] with pretrained=true (the shipped policies are training seed 0)", self.seeds)
 
     def resolved(self, name: str):
         """A field's value, or the preset's when the field is empty / zero."""
@@ -82,31 +89,32 @@ def _log(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-def stage_plan(cfg, seeds, train_nominal: bool = True, train_full: bool = True,
-               policies: tuple[str, ...] = POLICIES) -> dict[str, float]:
-    """Estimated seconds of every stage of :func:`run_seed` over ``seeds`` (the pipeline's ETA)."""
+def stage_plan(cfg, seeds, given=(), policies: tuple[str, ...] = POLICIES) -> dict[str, float]:
+    """Estimated seconds of every stage of :func:`run_seed` over ``seeds`` (the pipeline's ETA);
+    ``given``: the policies that are not trained (existing checkpoints)."""
     from torchrl_suas.envs import ScenarioConfig
 
     budget = cfg.resolved("total_agent_transitions")
     horizon = {**PRESETS[cfg.preset]["eval_env"], **cfg.env}.get("horizon", ScenarioConfig.horizon)
-    names = ["robust"] * train_full + list(cfg.variants)
-    evaluated = [p for p in ("nominal", *names) if p in policies]
+    phase2 = [name for name in ("robust", *cfg.variants) if name not in given]
+    evaluated = [p for p in ("nominal", "robust", *cfg.variants) if p in policies]
     plan = {}
     for seed in seeds:
-        if train_nominal:
+        if "nominal" not in given:
             plan[f"seed{seed}/nominal"] = budget * COST_PER_UNIT["train"]
-        plan.update({f"seed{seed}/{name}": budget * COST_PER_UNIT["robust"] for name in names})
+        plan.update({f"seed{seed}/{name}": budget * COST_PER_UNIT["robust"] for name in phase2})
         plan[f"seed{seed}/eval"] = (len(evaluated) * cfg.resolved("episodes") * len(cfg.resolved("corruption_probs"))
                                     * horizon * COST_PER_UNIT["episode_s"])
     return plan
 
 
-def run_seed(cfg, root: Path, seed: int, teacher: str = "", full: str = "",
+def run_seed(cfg, root: Path, seed: int, given: dict[str, str] | None = None,
              policies: tuple[str, ...] = POLICIES, progress=None) -> list[dict]:
     """Stages 1-4 for one training seed; returns their records (the last is the evaluation).
 
-    ``teacher`` / ``full``: existing checkpoints to use instead of training the nominal / robust
-    policy (the ``ablate`` recipe). ``policies``: which trained policies the sweep evaluates.
+    ``given``: existing checkpoints (policy name -> file) used instead of training those policies
+    (the ``ablate`` recipe's teacher and full run; every policy with ``pretrained=true``).
+    ``policies``: which policies the sweep evaluates.
     """
     folder = root / f"seed{seed}"
     preset = PRESETS[cfg.preset]
@@ -114,16 +122,14 @@ def run_seed(cfg, root: Path, seed: int, teacher: str = "", full: str = "",
               "device": cfg.device, "threads": cfg.threads, "progress": cfg.progress,
               "logger": {"backend": cfg.logger.backend},
               "env": {**cfg.env, **preset["train_env"], **cfg.train_env}, **preset["train"], **cfg.train}
-    records = []
-    if not teacher:
+    checkpoints, records = dict(given or {}), []
+    if "nominal" not in checkpoints:
         records.append(training_stage(f"seed{seed}/nominal", "train", folder / "nominal", {}, common, log=_log,
                                       progress=progress))
-        teacher = records[-1]["result"]["checkpoint"]
-    checkpoints = {"nominal": teacher}
-    if full:
-        checkpoints["robust"] = full
-    jobs = {("robust" if v == "full" else v): {"teacher": teacher, **VARIANTS[v]}
-            for v in ["full", *cfg.variants] if not (v == "full" and full)}
+        checkpoints["nominal"] = records[-1]["result"]["checkpoint"]
+    teacher = checkpoints["nominal"]
+    jobs = {name: {"teacher": teacher, **VARIANTS["full" if name == "robust" else name]}
+            for name in ["robust", *cfg.variants] if name not in checkpoints}
     for name, rec in _phase2_stages(cfg, folder, seed, jobs, common, progress).items():
         records.append(rec)
         checkpoints[name] = rec["result"]["checkpoint"]
@@ -143,6 +149,8 @@ def _phase2_stages(cfg, folder: Path, seed: int, jobs: dict, common: dict, progr
     ``cfg.workers`` processes with one torch thread each (several single-thread trainings use the
     cores better than one multi-thread training). The stage records are the same either way."""
     stage = {name: (f"seed{seed}/{name}", "robust", folder / name, settings) for name, settings in jobs.items()}
+    if not jobs:
+        return {}
     if cfg.workers <= 1 or len(jobs) <= 1:
         return {name: training_stage(*args, common, log=_log, progress=progress) for name, args in stage.items()}
     import multiprocessing
@@ -164,6 +172,14 @@ def _phase2_stages(cfg, folder: Path, seed: int, jobs: dict, common: dict, progr
     return records
 
 
+def shipped_policies(cfg) -> dict[str, str]:
+    """The shipped checkpoints of the ``paper`` preset, seed 0 (``pretrained=true``: stages 1-3 are
+    not run; the sweep, figures and report are made from these)."""
+    from torchrl_suas.pretrained import shipped_path
+
+    return {name: str(shipped_path(name)) for name in ("nominal", "robust", *cfg.variants)}
+
+
 def run(cfg: ReproduceConfig) -> dict:
     from torchrl_suas.recipes import report
 
@@ -173,10 +189,11 @@ def run(cfg: ReproduceConfig) -> dict:
     from torchrl_suas.recipes.stages import PipelineProgress
 
     seeds = [int(s) for s in cfg.resolved("seeds")]
-    progress = PipelineProgress(stage_plan(cfg, seeds), enabled=cfg.progress, desc="reproduce")
+    given = shipped_policies(cfg) if cfg.pretrained else {}
+    progress = PipelineProgress(stage_plan(cfg, seeds, given), enabled=cfg.progress, desc="reproduce")
     stages, summaries, first = [], [], None
     for seed in seeds:
-        records, checkpoints = run_seed(cfg, root, seed, progress=progress)
+        records, checkpoints = run_seed(cfg, root, seed, given, progress=progress)
         first = first or checkpoints
         stages += records
         summaries.append(records[-1]["result"]["summary"])
