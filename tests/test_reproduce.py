@@ -111,6 +111,8 @@ def test_reproduce_from_the_shipped_policies_trains_nothing(tmp_path):
     assert spec["policies"] == [str(shipped_path(p)) for p in ("nominal", "robust", "neither")]
     assert spec["teacher"] == str(shipped_path("nominal"))
     assert {r["policy"] for r in out["summary"]} == {"nominal", "robust", "neither"}
-    assert (tmp_path / "report.md").is_file() and (tmp_path / "figures" / "fig5_ablation.png").is_file()
+    report = (tmp_path / "report.md").read_text()
+    assert "Shipped policies (trained earlier, not by this run)" in report and "| neither |" in report
+    assert (tmp_path / "figures" / "fig5_ablation.png").is_file()
     with pytest.raises(Exception, match="seeds"):
         parse_config(ReproduceConfig, ["preset=paper", "pretrained=true", "seeds=[0,1]"])

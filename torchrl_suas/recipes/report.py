@@ -165,9 +165,23 @@ def versions() -> str:
             f"tensordict {tensordict.__version__}, {platform.machine()} with {torch.get_num_threads()} threads")
 
 
+def shipped_section(names) -> str:
+    """The shipped policies a ``pretrained=true`` run evaluated: how and how long each was trained."""
+    from torchrl_suas.pretrained import info
+
+    rows = []
+    for name in names:
+        meta = info(name)
+        wall = meta["counters"].get("wall_time", float("nan"))
+        rows.append(f"| {name} | {wall:.0f} | {meta.get('training_wall_s_note', '')} | `{meta['command']}` |")
+    return ("## Shipped policies (trained earlier, not by this run)\n\n"
+            "| policy | training-loop wall-clock [s] | note | command |\n|---|---|---|---|\n" + "\n".join(rows) + "\n\n")
+
+
 def write_report(run_dir: Path, summary: list[dict], stages: list[dict], config_yaml: str, command: str,
-                 figures: dict[str, Path]) -> Path:
-    """``report.md``: figures, tables, config, commands, versions, wall-clock per stage, paper claims."""
+                 figures: dict[str, Path], shipped=()) -> Path:
+    """``report.md``: figures, tables, config, commands, versions, wall-clock per stage, paper claims
+    (and, for ``pretrained=true``, where the shipped policies come from)."""
     rel = {k: Path(v).relative_to(run_dir) for k, v in figures.items()}
     stage_rows = "\n".join(
         f"| {s['stage']} | {s['wall_s']:.0f} | `{s['result'].get('command', '')}` |" for s in stages)
@@ -203,7 +217,7 @@ Versions: {versions()}
 |---|---|---|
 {stage_rows}
 
-## Resolved config
+""" + (shipped_section(shipped) if shipped else "") + f"""## Resolved config
 
 ```yaml
 {config_yaml}```

@@ -109,8 +109,9 @@ def stage_plan(cfg, seeds, given=(), policies: tuple[str, ...] = POLICIES) -> di
 
 
 def run_seed(cfg, root: Path, seed: int, given: dict[str, str] | None = None,
-             policies: tuple[str, ...] = POLICIES, progress=None) -> list[dict]:
-    """Stages 1-4 for one training seed; returns their records (the last is the evaluation).
+             policies: tuple[str, ...] = POLICIES, progress=None) -> tuple[list[dict], dict[str, str]]:
+    """Stages 1-4 for one training seed; returns their records (the last is the evaluation) and
+    the checkpoint of every policy.
 
     ``given``: existing checkpoints (policy name -> file) used instead of training those policies
     (the ``ablate`` recipe's teacher and full run; every policy with ``pretrained=true``).
@@ -148,9 +149,9 @@ def _phase2_stages(cfg, folder: Path, seed: int, jobs: dict, common: dict, progr
     """The robust training stages (all depend on the teacher only): one after another, or in
     ``cfg.workers`` processes with one torch thread each (several single-thread trainings use the
     cores better than one multi-thread training). The stage records are the same either way."""
-    stage = {name: (f"seed{seed}/{name}", "robust", folder / name, settings) for name, settings in jobs.items()}
     if not jobs:
         return {}
+    stage = {name: (f"seed{seed}/{name}", "robust", folder / name, settings) for name, settings in jobs.items()}
     if cfg.workers <= 1 or len(jobs) <= 1:
         return {name: training_stage(*args, common, log=_log, progress=progress) for name, args in stage.items()}
     import multiprocessing
@@ -184,7 +185,7 @@ def run(cfg: ReproduceConfig) -> dict:
     from torchrl_suas.recipes import report
 
     if not cfg.run_dir:  # a fixed folder, so that the same command continues an interrupted run
-        cfg.run_dir = str(Path("outputs") / f"reproduce-{cfg.preset}")
+        cfg.run_dir = str(Path("outputs") / f"reproduce-{cfg.preset}{'-pretrained' if cfg.pretrained else ''}")
     root = prepare_run(cfg, "reproduce")
     from torchrl_suas.recipes.stages import PipelineProgress
 
@@ -214,7 +215,7 @@ def run(cfg: ReproduceConfig) -> dict:
         "Fig. 5 ablation": report.figure_5(summary, fig_dir / "fig5_ablation.png"),
     }
     command = "torchrl-suas " + " ".join(["reproduce", *sys.argv[2:]]) if len(sys.argv) > 1 else "reproduce (API)"
-    path = report.write_report(root, summary, stages, to_yaml(cfg), command, figures)
+    path = report.write_report(root, summary, stages, to_yaml(cfg), command, figures, shipped=list(given))
     print(report.results_table(summary))
     print(f"\nreport: {path}")
     return {"run_dir": str(root), "report": str(path), "summary": summary, "stages": stages}
