@@ -34,8 +34,9 @@ def test_evaluation_is_deterministic(tmp_path):
 
 
 def test_parallel_evaluation_equals_serial(tmp_path):
+    """Rollouts (two per policy here: 4 episodes in chunks of 3 and 1) spread over processes."""
     args = ["episodes=2", "env.horizon=80", "progress=false", "policies=[nominal,random]", "plot=false",
-            "corruption_probs=[0.0,1.0]"]
+            "corruption_probs=[0.0,1.0]", "max_batch=3"]
     serial = run(parse_config(EvalConfig, args + ["workers=1", f"run_dir={tmp_path / 's'}"]))["summary"]
     parallel = run(parse_config(EvalConfig, args + ["workers=2", f"run_dir={tmp_path / 'p'}"]))["summary"]
     assert parallel == serial and [s["policy"] for s in parallel] == ["nominal"] * 2 + ["random"] * 2

@@ -84,8 +84,11 @@ def test_claims_section_states_agree_and_differ():
     lines = claims_section(summary).splitlines()
     assert "**agree** (<= 0.2)" in lines[2]  # robust worst 0.05 for R <= 0.35
     assert "**differ** on the ordering" in lines[3]  # 7.4 > 7.0 at R = 0.95
-    assert "**agree** (within one s.e.)" in lines[4]
+    assert "**agree** (within one s.e. = 0.100)" in lines[4]
     assert "not at R = 0.95 | **differ**" in lines[5] and "not at R = - | **agree**" in lines[6]
+    summary[1] = row("robust", 0.0, 0.0, 210, sem=0.0)
+    summary[0] = row("nominal", 0.0, 0.2, 200, sem=0.05)  # robust better by more than one s.e.
+    assert "**differ** (within one s.e. = 0.050; robust safer by 0.20)" in claims_section(summary).splitlines()[4]
 
 
 def test_wide_table_has_one_column_per_policy():

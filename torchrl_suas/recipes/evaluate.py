@@ -55,7 +55,7 @@ class EvalConfig(RecipeConfig):
     max_batch: int = 1050
     eval_seed: int = 20_000
     plot: bool = True
-    workers: int = 0  # processes evaluating policies in parallel; 0: one per policy, up to the CPU count
+    workers: int = 0  # processes running the batched rollouts in parallel; 0: up to the CPU count
 
     def __post_init__(self):
         super().__post_init__()
@@ -151,17 +151,26 @@ def _run_batch(cfg: EvalConfig, name: str, probs: torch.Tensor, seed: int, devic
     return {k: metrics.get(k).cpu() for k in METRIC_NAMES}
 
 
+def rollout_chunks(cfg: EvalConfig) -> list[tuple[int, list[tuple[float, int]]]]:
+    """The sweep's ``(R, episode)`` pairs in batched rollouts of ``max_batch``: ``(start, pairs)``
+    each, where ``start`` (the offset of the chunk) seeds that rollout."""
+    pairs = [(float(r), e) for r in cfg.corruption_probs for e in range(cfg.episodes)]
+    return [(start, pairs[start:start + cfg.max_batch]) for start in range(0, len(pairs), cfg.max_batch)]
+
+
+def evaluate_chunk(cfg: EvalConfig, name: str, label: str, start: int, chunk: list, device) -> list[dict]:
+    """Per-episode rows of one batched rollout of policy ``name`` (seed ``eval_seed + start``)."""
+    probs = torch.tensor([r for r, _ in chunk])
+    metrics = _run_batch(cfg, name, probs, seed=cfg.eval_seed + start, device=device)
+    return [{"policy": label, "R": r, "episode": e, **{k: float(v[i]) for k, v in metrics.items()}}
+            for i, (r, e) in enumerate(chunk)]
+
+
 def evaluate_policy(cfg: EvalConfig, name: str, device, progress=None, label: str | None = None) -> list[dict]:
     """Per-episode rows for one policy over the whole R grid (batched ``max_batch`` at a time)."""
-    grid = [float(r) for r in cfg.corruption_probs]
-    pairs = [(r, e) for r in grid for e in range(cfg.episodes)]
     rows = []
-    for start in range(0, len(pairs), cfg.max_batch):
-        chunk = pairs[start:start + cfg.max_batch]
-        probs = torch.tensor([r for r, _ in chunk])
-        metrics = _run_batch(cfg, name, probs, seed=cfg.eval_seed + start, device=device)
-        for i, (r, e) in enumerate(chunk):
-            rows.append({"policy": label or name, "R": r, "episode": e, **{k: float(v[i]) for k, v in metrics.items()}})
+    for start, chunk in rollout_chunks(cfg):
+        rows += evaluate_chunk(cfg, name, label or name, start, chunk, device)
         if progress is not None:
             progress.update(len(chunk))
     return rows
@@ -242,25 +251,25 @@ def plot_safety_vs_r(summary: list[dict], path: Path, title: str = "Safety under
     return path
 
 
-def _workers(cfg: EvalConfig) -> int:
-    """How many policy-evaluation processes: ``cfg.workers``, or one per policy up to the CPU count."""
+def _workers(cfg: EvalConfig, tasks: int) -> int:
+    """How many evaluation processes: ``cfg.workers``, or one per rollout up to the CPU count."""
     if cfg.device != "cpu":
         return 1
-    wanted = cfg.workers or min(len(cfg.policies), os.cpu_count() or 1)
-    return max(1, min(wanted, len(cfg.policies)))
+    return max(1, min(cfg.workers or os.cpu_count() or 1, tasks))
 
 
-def _evaluate_in_worker(cfg: EvalConfig, name: str, label: str, threads: int) -> list[dict]:
+def _evaluate_in_worker(cfg: EvalConfig, threads: int, *task) -> list[dict]:
     torch.set_num_threads(threads)
-    return evaluate_policy(cfg, name, torch.device(cfg.device), label=label)
+    return evaluate_chunk(cfg, *task, device=torch.device(cfg.device))
 
 
 def _evaluate_all(cfg: EvalConfig, bar) -> list[dict]:
-    """Rows of every policy, in policy order. Policies are independent (each has its own seeded
-    rollouts), so with several workers each runs in its own process with a share of the threads."""
+    """Rows of every policy, in policy order. Every batched rollout (policy, chunk of the grid) is
+    independent and seeded by its chunk, so with several workers the rollouts are spread over
+    processes with a share of the threads each; the rows are the same as the serial ones."""
     jobs = [(str(name), str(label)) for name, label in zip(cfg.policies, cfg.labels or cfg.policies)]
-    per_policy = len(cfg.corruption_probs) * cfg.episodes
-    workers = _workers(cfg)
+    tasks = [(name, label, start, chunk) for name, label in jobs for start, chunk in rollout_chunks(cfg)]
+    workers = _workers(cfg, len(tasks))
     if workers == 1:
         rows = []
         for name, label in jobs:
@@ -271,13 +280,13 @@ def _evaluate_all(cfg: EvalConfig, bar) -> list[dict]:
     from concurrent.futures import ProcessPoolExecutor
 
     threads = max(1, (cfg.threads or torch.get_num_threads()) // workers)
-    bar.set_postfix_str(f"{len(jobs)} policies in {workers} processes")
+    bar.set_postfix_str(f"{len(tasks)} rollouts of {len(jobs)} policies in {workers} processes")
     with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = [pool.submit(_evaluate_in_worker, cfg, name, label, threads) for name, label in jobs]
+        futures = [pool.submit(_evaluate_in_worker, cfg, threads, *task) for task in tasks]
         rows = []
-        for future in futures:
+        for future, task in zip(futures, tasks):
             rows += future.result()
-            bar.update(per_policy)
+            bar.update(len(task[-1]))
     return rows
 
 

@@ -123,6 +123,11 @@ def _verdict(ok: bool) -> str:
     return "**agree**" if ok else "**differ**"
 
 
+def _direction(nominal: dict, robust: dict) -> str:
+    better = robust["nmac_events_mean"] < nominal["nmac_events_mean"]
+    return f"; robust {'safer' if better else 'less safe'} by {abs(nominal['nmac_events_mean'] - robust['nmac_events_mean']):.2f}"
+
+
 def claims_section(summary: list[dict]) -> str:
     """Our numbers next to the paper's published claims, each with a plain agree / differ verdict."""
     lines = ["| claim (paper) | ours | verdict |", "|---|---|---|"]
@@ -145,7 +150,8 @@ def claims_section(summary: list[dict]) -> str:
         sem = max(nom0.get("nmac_events_sem", 0.0) or 0.0, rob0.get("nmac_events_sem", 0.0) or 0.0)
         lines.append(f"| {PAPER_CLAIMS[2]} | at R = 0: nominal {nom0['nmac_events_mean']:.2f} ± "
                      f"{nom0['nmac_events_std']:.2f}, robust {rob0['nmac_events_mean']:.2f} ± "
-                     f"{rob0['nmac_events_std']:.2f} NMAC/episode | {_verdict(gap <= sem)} (within one s.e.) |")
+                     f"{rob0['nmac_events_std']:.2f} NMAC/episode | {_verdict(gap <= sem)} (within one s.e. "
+                     f"= {sem:.3f}{_direction(nom0, rob0) if gap > sem else ''}) |")
     high = _pairs(summary, 0.5)
     if high:
         fewer = [n["R"] for n, r in high if not r["nmac_events_mean"] < n["nmac_events_mean"]]
