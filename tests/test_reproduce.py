@@ -119,3 +119,21 @@ def test_reproduce_from_the_shipped_policies_trains_nothing(tmp_path):
     assert (tmp_path / "figures" / "fig5_ablation.png").is_file()
     with pytest.raises(Exception, match="seeds"):
         parse_config(ReproduceConfig, ["preset=paper", "pretrained=true", "seeds=[0,1]"])
+
+
+def test_results_of_several_runs_combine_across_seeds(tmp_path, capsys):
+    from torchrl_suas.recipes.report import main, read_results_csv, write_results_csv
+
+    def row(nmac, sep):
+        stats = {f"{m}_{s}": 0.0 for m in ("nmac_time", "los_events", "completed_flights", "mean_delay")
+                 for s in ("mean", "std", "sem")}
+        return {"policy": "robust", "R": 0.5, "episodes": 100, "seeds": 1, "nmac_events_mean": nmac,
+                "nmac_events_std": 1.0, "nmac_events_sem": 0.1, "min_separation_mean": sep,
+                "min_separation_std": 9.0, "min_separation_sem": 0.9, **stats}
+
+    write_results_csv([row(1.0, 100.0)], tmp_path / "a.csv")
+    write_results_csv([row(3.0, 140.0)], tmp_path / "b.csv")
+    assert read_results_csv(tmp_path / "a.csv")[0]["nmac_events_mean"] == 1.0
+    main([str(tmp_path / "a.csv"), str(tmp_path / "b.csv")])
+    out = capsys.readouterr().out
+    assert "across 2 runs" in out and "| 0.50 | 2.00 ± " in out and "| 0.50 | 120 ± " in out

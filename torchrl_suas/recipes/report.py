@@ -231,3 +231,29 @@ Versions: {versions()}
     path = run_dir / "report.md"
     path.write_text(text)
     return path
+
+
+def read_results_csv(path: Path) -> list[dict]:
+    """A ``results.csv`` / ``summary.csv`` back as summary rows (numbers as floats)."""
+    with open(path, newline="") as f:
+        return [{k: v if k == "policy" else float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+
+
+def main(argv=None) -> None:
+    """``python -m torchrl_suas.recipes.report <results.csv> ...``: the NMAC and minimum-separation
+    tables over several runs' results (one training seed each): mean ± std across them."""
+    import argparse
+
+    parser = argparse.ArgumentParser(description=main.__doc__)
+    parser.add_argument("results", nargs="+", type=Path)
+    args = parser.parse_args(argv)
+    summary = combine_seeds([read_results_csv(p) for p in args.results])
+    order = [p for p in ("nominal", "robust", "inv_only", "anchor_only", "neither") if any(s["policy"] == p for s in summary)]
+    print(f"NMAC events per episode (mean ± std across {len(args.results)} runs)\n")
+    print(wide_table(summary, "nmac_events", order or None))
+    print("\nMinimum separation [m]\n")
+    print(wide_table(summary, "min_separation", order or None, digits=0))
+
+
+if __name__ == "__main__":
+    main()
