@@ -118,7 +118,20 @@ def test_reproduce_from_the_shipped_policies_trains_nothing(tmp_path):
     assert "Shipped policies (trained earlier, not by this run)" in report and "| neither |" in report
     assert (tmp_path / "figures" / "fig5_ablation.png").is_file()
     with pytest.raises(Exception, match="seeds"):
-        parse_config(ReproduceConfig, ["preset=paper", "pretrained=true", "seeds=[0,1]"])
+        parse_config(ReproduceConfig, ["preset=paper", "pretrained=true", "seeds=[0,7]"])
+
+
+def test_reproduce_from_the_shipped_policies_of_two_seeds(tmp_path):
+    from torchrl_suas.recipes.reproduce import shipped_seeds
+
+    assert shipped_seeds() == [0, 1]
+    cfg = parse_config(ReproduceConfig, ["preset=quick", "pretrained=true", "seeds=[0,1]", f"run_dir={tmp_path}",
+                                         "progress=false", "episodes=1", "corruption_probs=[0]", "variants=[]"])
+    out = run(cfg)
+    assert [s["stage"] for s in out["stages"]] == ["seed0/eval", "seed1/eval"]
+    assert out["stages"][1]["spec"]["policies"][1].endswith("robust_seed1.pt")
+    assert {s["seeds"] for s in out["summary"]} == {2}  # mean ± std across the two seeds
+    assert "| robust_seed1 |" in (tmp_path / "report.md").read_text()
 
 
 def test_results_of_several_runs_combine_across_seeds(tmp_path, capsys):

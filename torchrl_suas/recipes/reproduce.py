@@ -51,7 +51,8 @@ class ReproduceConfig(RecipeConfig):
     uses ``env`` on top of the preset's evaluation scenario: the paper scenario for ``paper``, a 300 s
     horizon for ``quick``). variants: ablations to train besides ``full``. workers: processes for
     the phase-2 trainings and the sweep. pretrained: do not train (stages 1-3); sweep the shipped
-    policies instead (the ``paper`` preset's training seed 0), then write the figures and report.
+    policies of the ``paper`` preset instead (training seeds 0 and 1; ``seeds`` defaults to [0]), then
+    write the figures and report.
     """
 
     preset: str = "quick"
@@ -76,8 +77,8 @@ class ReproduceConfig(RecipeConfig):
         check(self.workers >= 1, "workers", ">= 1", self.workers)
         if self.pretrained and not self.seeds:
             self.seeds = [0]
-        check(not self.pretrained or [int(s) for s in self.resolved("seeds")] == [0], "seeds",
-              "[0] with pretrained=true (the shipped policies are training seed 0)", self.seeds)
+        check(not self.pretrained or set(int(s) for s in self.resolved("seeds")) <= set(shipped_seeds()), "seeds",
+              f"shipped training seeds {shipped_seeds()} with pretrained=true", self.seeds)
 
     def resolved(self, name: str):
         """A field's value, or the preset's when the field is empty / zero."""
@@ -173,12 +174,24 @@ def _phase2_stages(cfg, folder: Path, seed: int, jobs: dict, common: dict, progr
     return records
 
 
-def shipped_policies(cfg) -> dict[str, str]:
-    """The shipped checkpoints of the ``paper`` preset, seed 0 (``pretrained=true``: stages 1-3 are
-    not run; the sweep, figures and report are made from these)."""
+def _shipped_name(policy: str, seed: int) -> str:
+    return policy if seed == 0 else f"{policy}_seed{seed}"
+
+
+def shipped_seeds() -> list[int]:
+    """Training seeds of which all five policies of the ``paper`` preset are shipped."""
+    from torchrl_suas.pretrained import available
+
+    names = set(available())
+    return [k for k in range(10) if all(_shipped_name(p, k) in names for p in POLICIES)]
+
+
+def shipped_policies(cfg, seed: int = 0) -> dict[str, str]:
+    """Policy name -> shipped checkpoint of the ``paper`` preset for training ``seed``
+    (``pretrained=true``: stages 1-3 are not run; the sweep, figures and report use these)."""
     from torchrl_suas.pretrained import shipped_path
 
-    return {name: str(shipped_path(name)) for name in ("nominal", "robust", *cfg.variants)}
+    return {name: str(shipped_path(_shipped_name(name, seed))) for name in ("nominal", "robust", *cfg.variants)}
 
 
 def run(cfg: ReproduceConfig) -> dict:
@@ -190,11 +203,11 @@ def run(cfg: ReproduceConfig) -> dict:
     from torchrl_suas.recipes.stages import PipelineProgress
 
     seeds = [int(s) for s in cfg.resolved("seeds")]
-    given = shipped_policies(cfg) if cfg.pretrained else {}
-    progress = PipelineProgress(stage_plan(cfg, seeds, given), enabled=cfg.progress, desc="reproduce")
+    given = {seed: shipped_policies(cfg, seed) if cfg.pretrained else {} for seed in seeds}
+    progress = PipelineProgress(stage_plan(cfg, seeds, given[seeds[0]]), enabled=cfg.progress, desc="reproduce")
     stages, summaries, first = [], [], None
     for seed in seeds:
-        records, checkpoints = run_seed(cfg, root, seed, given, progress=progress)
+        records, checkpoints = run_seed(cfg, root, seed, given[seed], progress=progress)
         first = first or checkpoints
         stages += records
         summaries.append(records[-1]["result"]["summary"])
@@ -215,7 +228,7 @@ def run(cfg: ReproduceConfig) -> dict:
         "Fig. 5 ablation": report.figure_5(summary, fig_dir / "fig5_ablation.png"),
     }
     command = "torchrl-suas " + " ".join(["reproduce", *sys.argv[2:]]) if len(sys.argv) > 1 else "reproduce (API)"
-    path = report.write_report(root, summary, stages, to_yaml(cfg), command, figures, shipped=list(given))
+    path = report.write_report(root, summary, stages, to_yaml(cfg), command, figures, shipped=[Path(c).stem for g in given.values() for c in g.values()])
     print(report.results_table(summary))
     print(f"\nreport: {path}")
     return {"run_dir": str(root), "report": str(path), "summary": summary, "stages": stages}
