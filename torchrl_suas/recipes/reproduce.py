@@ -77,8 +77,10 @@ class ReproduceConfig(RecipeConfig):
         check(self.workers >= 1, "workers", ">= 1", self.workers)
         if self.pretrained and not self.seeds:
             self.seeds = [0]
-        check(not self.pretrained or set(int(s) for s in self.resolved("seeds")) <= set(shipped_seeds()), "seeds",
-              f"shipped training seeds {shipped_seeds()} with pretrained=true", self.seeds)
+        if self.pretrained:
+            shipped = shipped_seeds()
+            check(set(int(s) for s in self.resolved("seeds")) <= set(shipped), "seeds",
+                  f"shipped training seeds {shipped} with pretrained=true", self.seeds)
 
     def resolved(self, name: str):
         """A field's value, or the preset's when the field is empty / zero."""
@@ -183,7 +185,8 @@ def shipped_seeds() -> list[int]:
     from torchrl_suas.pretrained import available
 
     names = set(available())
-    return [k for k in range(10) if all(_shipped_name(p, k) in names for p in POLICIES)]
+    candidates = {0} | {int(n.rsplit("_seed", 1)[1]) for n in names if n.startswith("nominal_seed")}
+    return sorted(k for k in candidates if all(_shipped_name(p, k) in names for p in POLICIES))
 
 
 def shipped_policies(cfg, seed: int = 0) -> dict[str, str]:
@@ -228,7 +231,8 @@ def run(cfg: ReproduceConfig) -> dict:
         "Fig. 5 ablation": report.figure_5(summary, fig_dir / "fig5_ablation.png"),
     }
     command = "torchrl-suas " + " ".join(["reproduce", *sys.argv[2:]]) if len(sys.argv) > 1 else "reproduce (API)"
-    path = report.write_report(root, summary, stages, to_yaml(cfg), command, figures, shipped=[Path(c).stem for g in given.values() for c in g.values()])
+    shipped = [Path(checkpoint).stem for per_seed in given.values() for checkpoint in per_seed.values()]
+    path = report.write_report(root, summary, stages, to_yaml(cfg), command, figures, shipped=shipped)
     print(report.results_table(summary))
     print(f"\nreport: {path}")
     return {"run_dir": str(root), "report": str(path), "summary": summary, "stages": stages}
