@@ -2,6 +2,8 @@
 
 import csv
 import json
+import math
+from pathlib import Path
 
 import pytest
 
@@ -79,3 +81,99 @@ def test_cli_reports_config_error_with_status_2(capsys, tmp_path):
     assert not (tmp_path / "config.yaml").exists()  # no work started
     assert main(["nope"]) == 2
     assert main(["--help"]) == 0 and "evaluate" in capsys.readouterr().out
+
+
+# ----------------------------------------------------------------------------- the attack suite
+from torchrl_suas.evaluation.suite import SUITES, parse_suite  # noqa: E402
+
+
+def test_suite_parsing():
+    assert [s.label for s in parse_suite("strongest")] == list(SUITES["strongest"]) == [
+        "first_order@teacher", "first_order@policy_critic", "pgd@policy_critic", "policy_kl@policy_actor"]
+    assert [s.label for s in parse_suite(["uniform", "pgd@teacher"])] == ["uniform", "pgd@teacher"]
+    assert parse_config(EvalConfig, []).attacks == ["first_order@teacher"]  # the paper's protocol
+    assert parse_config(EvalConfig, ["attack=policy_kl"]).attacks == ["policy_kl@policy_actor"]
+    assert parse_config(EvalConfig, ["attack=pgd", "attack_target=policy_critic"]).attacks == ["pgd@policy_critic"]
+    assert parse_config(EvalConfig, ["attacks=strongest"]).attacks == list(SUITES["strongest"])
+    assert parse_config(EvalConfig, ["greedy=false"]).action_modes == ["sampled"]
+
+
+@pytest.mark.parametrize("override, message", [
+    ("attacks=banana", "unknown suite 'banana'"),
+    ("attacks=[banana@teacher]", "unknown attack 'banana'"),
+    ("attacks=[first_order@nobody]", "first_order needs a target, one of"),
+    ("attacks=[uniform@teacher]", "differentiates no network"),
+    ("attacks=[pgd@teacher,pgd@teacher]", "appears twice"),
+    ("attack=banana", "unknown attack 'banana'"),
+    ("action_modes=[greedy,banana]", "action_modes"),
+    ("action_modes=[greedy,greedy]", "action_modes"),
+    ("policies=[robust,robust]", "distinct \\(label, training seed\\)"),
+])
+def test_suite_refusals(override, message, tmp_path, capsys):
+    with pytest.raises(ConfigError, match=message):
+        parse_config(EvalConfig, [override, "attack_target=teacher"] if override.startswith("attack=") else [override])
+    assert main(["evaluate", override, f"run_dir={tmp_path / 'run'}"]) == 2
+    assert not (tmp_path / "run").exists()
+
+
+def test_attacks_and_legacy_keys_are_exclusive():
+    with pytest.raises(ConfigError, match="attacks"):
+        parse_config(EvalConfig, ["attacks=strongest", "attack=pgd"])
+
+
+def test_strongest_suite_outputs(tmp_path):
+    """Every (policy, R, mode, attack) cell in episodes.csv; strongest.csv names the attack with the
+    most NMAC events per episode; baselines stand for every cell with one rollout."""
+    args = [f"run_dir={tmp_path}", "episodes=2", "env.horizon=60", "progress=false", "plot=false",
+            "policies=[nominal,no_control]", "attacks=strongest", "action_modes=[greedy,sampled]",
+            "corruption_probs=[0.0,1.0]", "bootstrap_reps=200", "workers=1"]
+    out = run(parse_config(EvalConfig, args))
+    rows = list(csv.DictReader(open(tmp_path / "episodes.csv")))
+    assert list(rows[0])[:11] == ["policy", "train_seed", "R", "action_mode", "attack", "episode", "nmac_events",
+                                  "min_separation", "nmac_time", "completed_flights", "mean_delay"]
+    assert len(rows) == 2 * 2 * 2 * 4 * 2 and {r["train_seed"] for r in rows} == {"0", ""}
+    table = list(csv.DictReader(open(tmp_path / "strongest.csv")))
+    assert list(table[0]) == ["policy", "train_seed", "R", "action_mode", "strongest_attack", "nmac_events",
+                              "min_separation", "mean_delay", "completed_flights", "episodes"]
+    for t in table:
+        cell = [r for r in rows if (r["policy"], r["R"], r["action_mode"]) == (t["policy"], t["R"], t["action_mode"])]
+        means = {a: sum(float(r["nmac_events"]) for r in cell if r["attack"] == a) / 2 for a in SUITES["strongest"]}
+        if float(t["R"]) > 0:
+            assert float(t["nmac_events"]) == max(means.values()) == means[t["strongest_attack"]]
+        else:
+            assert t["strongest_attack"] == "first_order@teacher"
+    no_control = [r for r in rows if r["policy"] == "no_control"]
+    assert len({(r["episode"], r["R"], r["nmac_events"], r["min_separation"]) for r in no_control}) == 4
+    summary = {(s["policy"], s["R"], s["action_mode"], s["attack"]): s for s in out["summary"]}
+    assert all(s["completed_flights_mean"] == 0 for s in out["summary"])  # a 60 s horizon completes no flight
+    assert all(math.isnan(s["completed_fraction"]) for s in out["summary"])  # 0 / 0: undefined, not 0 or 1
+    assert summary[("nominal", 1.0, "sampled", "strongest")]["nmac_events_ci_lo"] >= 0.0
+    improvement = list(csv.DictReader(open(tmp_path / "improvement.csv")))
+    assert {(r["policy"], r["reference"]) for r in improvement} == {("no_control", "nominal")}
+    assert all(0.0 <= float(r["p_lo"]) <= float(r["p"]) <= float(r["p_hi"]) <= 1.0 for r in improvement)
+
+
+def test_completed_fraction_is_against_no_control_on_the_same_episodes():
+    from torchrl_suas.recipes.evaluate import _efficiency
+
+    summary = [{"policy": "no_control", "R": 0.5, "completed_flights_mean": 20.0},
+               {"policy": "robust", "R": 0.5, "completed_flights_mean": 15.0}]
+    _efficiency(parse_config(EvalConfig, []), summary)
+    assert [s["completed_fraction"] for s in summary] == [1.0, 0.75]
+
+
+def test_sampled_actions_are_reproducible_by_seed(tmp_path):
+    """Same eval_seed, same sampled flights, whatever the process layout; another eval_seed or the
+    greedy mode gives other flights."""
+    args = ["episodes=2", "env.horizon=80", "progress=false", "plot=false", "policies=[robust]",
+            "action_modes=[sampled]", "corruption_probs=[0.0,0.5]", "bootstrap_reps=100", "max_batch=2"]
+
+    def episodes(*extra):
+        out = run(parse_config(EvalConfig, args + [f"run_dir={tmp_path / str(len(list(tmp_path.iterdir())))}", *extra]))
+        return [(r["R"], r["episode"], r["min_separation"], r["nmac_events"])
+                for r in csv.DictReader(open(Path(out["run_dir"]) / "episodes.csv"))]
+
+    serial = episodes("workers=1")
+    assert episodes("workers=1") == serial == episodes("workers=2")
+    assert episodes("workers=1", "eval_seed=7") != serial
+    assert episodes("workers=1", "action_modes=[greedy]") != serial

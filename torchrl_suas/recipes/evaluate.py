@@ -1,59 +1,93 @@
-"""Evaluation recipe: safety of policies over a grid of corruption rates R (the paper's Fig. 3).
+"""Evaluation recipe: safety and efficiency of policies over a grid of corruption rates R (Fig. 3).
 
 ``torchrl-suas evaluate`` (the default config, the README's main job) sweeps the shipped ``nominal``
 and ``robust`` policies over the paper's grid R = 0, 0.05, ..., 1 with 50 episodes per R, attacked by
-the first-order adversary of the shipped nominal teacher's critic. The paper's protocol is the same
-with ``episodes=100``; any other sweep is a few overrides away, e.g. ``torchrl-suas evaluate
-policies=[no_control,path/to/checkpoint.pt] corruption_probs=[0,0.5,1] teacher=path/to/nominal.pt``.
+the first-order adversary of the shipped nominal teacher's critic, with greedy actions: the paper's
+protocol (which uses ``episodes=100``).
+
+The protocol of the robust-RL literature is a few keys away:
+
+- ``attacks=strongest`` (or a list of ``name@target`` entries, :mod:`torchrl_suas.evaluation.suite`)
+  evaluates every policy under each attack of the suite, in the same kappa box;
+- ``action_modes=[greedy,sampled]`` evaluates the mode of the policy and samples from it (sampled
+  actions draw from torch's generator, seeded with the rollout's seed inside ``fork_rng``, so a
+  sweep is reproducible whatever the process layout);
+- policies of several training seeds (``policies=[robust,robust_seed1,...]``) are pooled per label
+  (``robust``), and the statistics resample training seeds and episodes (:mod:`torchrl_suas.analysis`).
 
 Every (R, episode) pair of a sweep is one airspace of a batched rollout (``max_batch`` airspaces per
-rollout), with R set per airspace in :class:`~torchrl_suas.transforms.GPSSpoofTransform`; so the paper's
-21 x 100 grid is two large rollouts per policy, not 2,100 small ones. Episodes use fixed seeds
-(``eval_seed``), and greedy actions unless ``greedy=false``.
+rollout), with R set per airspace in :class:`~torchrl_suas.transforms.GPSSpoofTransform`. A rollout's
+seed is fixed by its place in the grid (``eval_seed`` + offset), so every policy, attack and action
+mode meets the same traffic (common random numbers). Baselines (``no_control``, ``random``) ignore
+their observation: one rollout of theirs stands for every attack and action mode.
 
-Outputs in the run folder: ``episodes.csv`` / ``episodes.json`` (one row per policy, R and episode,
-with every metric of :mod:`torchrl_suas.envs.metrics`), ``summary.csv`` / ``summary.md`` (mean, std
-and standard error per policy and R), ``fig3_safety_vs_R.png`` and a printed table.
+Outputs in the run folder:
+
+- ``episodes.csv`` / ``episodes.json``: one row per (policy, train_seed, R, action_mode, attack,
+  episode) with every metric of :mod:`torchrl_suas.envs.metrics`;
+- ``strongest.csv``: per (policy, train_seed, R, action_mode), the attack with the most NMAC events
+  per episode and that attack's means;
+- ``summary.csv`` / ``summary.md``: per (policy, R, action_mode, attack) and for ``attack=strongest``,
+  mean / std / s.e. over episodes, IQM and means with 95% bootstrap CIs, and ``completed_fraction``
+  (completed flights against the no-control baseline on the same episodes);
+- ``improvement.csv``: P(policy has fewer NMAC events than ``nominal``) with its CI, per cell;
+- ``fig3_safety_vs_R.png`` and a printed table.
 """
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import torch
 from torchrl.envs import TransformedEnv
 from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 
+from torchrl_suas.analysis.figures import plot_safety_vs_r
+from torchrl_suas.analysis.stats import check_unique
+from torchrl_suas.analysis.tables import improvements, markdown_table, strongest_rows, summarise, write_csv
 from torchrl_suas.envs import AirspaceEnv, NoControlPolicy, RandomPolicy
 from torchrl_suas.envs.metrics import METRIC_NAMES
+from torchrl_suas.evaluation.suite import AttackSpec, legacy_entry, parse_suite
 from torchrl_suas.models.compact import ActiveAgentsPolicy
 from torchrl_suas.recipes.common import prepare_run
-from torchrl_suas.recipes.config import RecipeConfig, check
+from torchrl_suas.recipes.config import ConfigError, RecipeConfig, check
 
 BASELINES = ("no_control", "random")
 ATTACK_TARGETS = ("teacher", "policy_critic", "policy_actor")
+ACTION_MODES = ("greedy", "sampled")
 PAPER_GRID = [round(0.05 * i, 2) for i in range(21)]  # Sec. IV-B: R = 0, 0.05, ..., 1
-SUMMARY_METRICS = ("nmac_events", "min_separation", "nmac_time", "los_events", "completed_flights", "mean_delay")
+#: The suite's default grid: one training seed's five policies under ``attacks=strongest`` and both
+#: action modes in about 40 min on the 2-core reference machine (README, Honest robustness).
+SUITE_GRID = [0.0, 0.15, 0.35, 0.5, 0.75, 0.95, 1.0]
+#: The leading columns of ``episodes.csv`` (every other metric of the env follows).
+EPISODE_COLUMNS = ("policy", "train_seed", "R", "action_mode", "attack", "episode", "nmac_events", "min_separation",
+                   "nmac_time", "completed_flights", "mean_delay")
+STRONGEST_COLUMNS = ("policy", "train_seed", "R", "action_mode", "strongest_attack", "nmac_events", "min_separation",
+                     "mean_delay", "completed_flights", "episodes")
 
 
 @dataclass
 class EvalConfig(RecipeConfig):
     policies: list = field(default_factory=lambda: ["nominal", "robust"])  # shipped names, baselines or files
     policy: str = ""  # shorthand for policies=[<policy>], e.g. policy=robust
-    labels: list = field(default_factory=list)  # display names (default: the policy strings)
+    labels: list = field(default_factory=list)  # display names (default: the policy strings, shipped _seed<k> cut)
     episodes: int = 50  # per R; the paper's protocol is 100
     corruption_probs: list = field(default_factory=lambda: list(PAPER_GRID))
+    attacks: Any = field(default_factory=list)  # a suite name (strongest) or [name@target, ...]; empty: attack@attack_target
     attack: str = "first_order"
     attack_target: str = "teacher"  # whose gradient: teacher (paper) | policy_critic | policy_actor
-    teacher: str = "nominal"  # checkpoint (or shipped name) whose critic drives gradient attacks
+    teacher: str = "nominal"  # checkpoint (or shipped name) whose critic drives the teacher attacks
+    action_modes: list = field(default_factory=list)  # greedy | sampled; empty: [greedy], or [sampled] with greedy=false
     greedy: bool = True
     max_batch: int = 1050
     eval_seed: int = 20_000
+    bootstrap_reps: int = 2000  # replicates of every bootstrap CI
     plot: bool = True
     workers: int = 0  # processes running the batched rollouts in parallel; 0: up to the CPU count
 
@@ -68,6 +102,7 @@ class EvalConfig(RecipeConfig):
         check(self.attack_target in ATTACK_TARGETS, "attack_target", f"one of {ATTACK_TARGETS}", self.attack_target)
         check(self.max_batch >= 1, "max_batch", ">= 1", self.max_batch)
         check(self.workers >= 0, "workers", ">= 0 (0: automatic)", self.workers)
+        check(self.bootstrap_reps >= 100, "bootstrap_reps", ">= 100", self.bootstrap_reps)
         check(not self.labels or len(self.labels) == len(self.policies), "labels",
               f"empty or one label per policy ({len(self.policies)})", self.labels)
         for p in self.policies:
@@ -75,9 +110,34 @@ class EvalConfig(RecipeConfig):
                   f"baseline names {BASELINES}, shipped policy names or existing checkpoint files", p)
         check(not self.teacher or Path(self.teacher).is_file() or _is_shipped(self.teacher), "teacher",
               "empty, a shipped policy name or an existing checkpoint file", self.teacher)
-        gradient = self.attack in ("first_order", "pgd") and self.attack_target == "teacher"
-        check(not (gradient and any(float(r) > 0 for r in self.corruption_probs)) or bool(self.teacher), "teacher",
-              f"set (e.g. teacher=nominal) for attack={self.attack} at R > 0", self.teacher)
+        legacy = (self.attack, self.attack_target) != ("first_order", "teacher")
+        check(not (self.attacks and legacy), "attacks", "given without attack/attack_target (use one or the other)",
+              self.attacks)
+        entries = self.attacks if self.attacks else [legacy_entry(self.attack, self.attack_target)]
+        if not isinstance(entries, str):
+            entries = [str(e) for e in entries]
+        try:
+            self.attacks = [spec.label for spec in parse_suite(entries)]
+        except ValueError as err:
+            raise ConfigError(f"{'attacks' if self.attacks else 'attack'}: {err}") from None
+        self.action_modes = [str(m) for m in self.action_modes] or ["greedy" if self.greedy else "sampled"]
+        check(all(m in ACTION_MODES for m in self.action_modes) and len(set(self.action_modes)) == len(self.action_modes),
+              "action_modes", f"distinct values of {ACTION_MODES}", self.action_modes)
+        uses_teacher = any(s.target == "teacher" for s in self.suite())
+        check(not (uses_teacher and any(float(r) > 0 for r in self.corruption_probs)) or bool(self.teacher), "teacher",
+              "set (e.g. teacher=nominal) for the teacher attacks at R > 0", self.teacher)
+        cells = self.policy_cells()
+        duplicate = next((c for c in cells if cells.count(c) > 1), None)
+        check(duplicate is None, "policies", "distinct (label, training seed) pairs: a duplicate would count one "
+              f"training run twice; {duplicate} appears twice", self.policies)
+
+    def policy_cells(self) -> list[tuple[str, int | None]]:
+        """``(label, training seed)`` of every policy."""
+        labels = self.labels or [None] * len(self.policies)
+        return [(str(label or provenance(str(p))[0]), provenance(str(p))[1]) for p, label in zip(self.policies, labels)]
+
+    def suite(self) -> list[AttackSpec]:
+        return parse_suite(self.attacks)
 
 
 def _is_shipped(name: str) -> bool:
@@ -96,6 +156,23 @@ def _checkpoint_path(name: str) -> Path:
     return shipped_path(name)
 
 
+def provenance(name: str) -> tuple[str, int | None]:
+    """``(default label, training seed)`` of a policy string: a shipped ``<variant>_seed<k>`` is
+    labelled ``<variant>``; the seed is the one its training config records (None for baselines)."""
+    if name in BASELINES:
+        return name, None
+    from torchrl_suas.pretrained import info, shipped_path
+
+    shipped = name if not Path(name).is_file() else Path(name).stem
+    if shipped_path(shipped) is not None and (shipped == name or Path(name).resolve() == shipped_path(shipped)):
+        seed = int(info(shipped)["config"]["seed"])
+        return (re.sub(rf"_seed{seed}$", "", name) if shipped == name else name), seed
+    from torchrl_suas.recipes.checkpoint import load_checkpoint
+
+    config = load_checkpoint(name)["state"].get("config") or {}
+    return name, int(config["seed"]) if "seed" in config else None
+
+
 def load_policy(name: str, env: AirspaceEnv, seed: int):
     """``(policy module, actor-critic or None)`` for a baseline name or a trained checkpoint."""
     if name == "no_control":
@@ -108,41 +185,33 @@ def load_policy(name: str, env: AirspaceEnv, seed: int):
     return ActiveAgentsPolicy(model.policy), model
 
 
-def _attack_transform(cfg: EvalConfig, model, env: AirspaceEnv, probs: torch.Tensor, seed: int):
-    """The GPS corruption transform for one batched rollout (None when every R is 0)."""
+def _attack_transform(cfg: EvalConfig, spec: AttackSpec, model, env: AirspaceEnv, probs: torch.Tensor, seed: int):
+    """The GPS corruption transform of suite entry ``spec`` for one batched rollout (None when every R is 0)."""
     if not (probs > 0).any():
         return None
     from torchrl_suas.transforms import GPSSpoofTransform
-    from torchrl_suas.transforms.attacks import make_attack
 
-    critic, kwargs = None, {}
-    if cfg.attack_target == "teacher" and cfg.attack in ("first_order", "pgd"):
-        if not cfg.teacher:
-            raise ValueError("teacher: gradient attacks need the nominal teacher checkpoint (teacher=<path>)")
+    teacher = None
+    if spec.target == "teacher":
         from torchrl_suas.recipes.policies import load_actor_critic
 
-        critic = load_actor_critic(_checkpoint_path(cfg.teacher), env, device=env.device).critic
-    elif cfg.attack_target == "policy_critic":
-        if model is None:
-            raise ValueError("attack_target=policy_critic: the policy has no critic (a baseline?)")
-        critic = model.critic
-    elif cfg.attack_target == "policy_actor" or cfg.attack == "policy_kl":
-        if model is None:
-            raise ValueError("attack_target=policy_actor: the policy has no actor network (a baseline?)")
-        kwargs["policy"] = model.policy
-    attack = make_attack(cfg.attack, **kwargs) if kwargs else cfg.attack
+        teacher = load_actor_critic(_checkpoint_path(cfg.teacher), env, device=env.device)
+    critic, attack = spec.build(model=model, teacher=teacher)
     # evaluation needs Xi only where an agent is corrupted (adv_for_all=False: ~R of the cost)
     return GPSSpoofTransform(critic, corruption_prob=probs, attack=attack, seed=seed, adv_for_all=False)
 
 
-def _run_batch(cfg: EvalConfig, name: str, probs: torch.Tensor, seed: int, device) -> dict[str, torch.Tensor]:
+def _run_batch(cfg: EvalConfig, name: str, probs: torch.Tensor, seed: int, device, spec: AttackSpec,
+               mode: str) -> dict[str, torch.Tensor]:
     """One batched rollout of whole episodes; returns the final episode metrics ``[B]`` per name."""
     base = AirspaceEnv(cfg.scenario(), batch_size=[len(probs)], device=device, seed=seed)
     policy, model = load_policy(name, base, seed)
-    transform = _attack_transform(cfg, model, base, probs.to(device), seed)
+    transform = _attack_transform(cfg, spec, model, base, probs.to(device), seed) if model is not None else None
     env = TransformedEnv(base, transform) if transform is not None else base
-    exploration = ExplorationType.DETERMINISTIC if cfg.greedy else ExplorationType.RANDOM
-    with torch.no_grad(), set_exploration_type(exploration):
+    exploration = ExplorationType.DETERMINISTIC if mode == "greedy" else ExplorationType.RANDOM
+    devices = [device] if torch.device(device).type == "cuda" else []
+    with torch.no_grad(), set_exploration_type(exploration), torch.random.fork_rng(devices=devices):
+        torch.manual_seed(seed)
         td = env.reset()
         for _ in range(base.config.horizon):
             td = env.step(policy(td))
@@ -158,97 +227,29 @@ def rollout_chunks(cfg: EvalConfig) -> list[tuple[int, list[tuple[float, int]]]]
     return [(start, pairs[start:start + cfg.max_batch]) for start in range(0, len(pairs), cfg.max_batch)]
 
 
-def evaluate_chunk(cfg: EvalConfig, name: str, label: str, start: int, chunk: list, device) -> list[dict]:
-    """Per-episode rows of one batched rollout of policy ``name`` (seed ``eval_seed + start``)."""
+def evaluate_chunk(cfg: EvalConfig, name: str, label: str, train_seed, mode: str, attack: str, start: int,
+                   chunk: list, device) -> list[dict]:
+    """Per-episode rows of one batched rollout (seed ``eval_seed + start``) of policy ``name``
+    under suite entry ``attack`` with actions ``mode``. A baseline's rows stand for every entry
+    and mode (it ignores its observation)."""
     probs = torch.tensor([r for r, _ in chunk])
-    metrics = _run_batch(cfg, name, probs, seed=cfg.eval_seed + start, device=device)
-    return [{"policy": label, "R": r, "episode": e, **{k: float(v[i]) for k, v in metrics.items()}}
-            for i, (r, e) in enumerate(chunk)]
+    spec = next(s for s in cfg.suite() if s.label == attack)
+    metrics = _run_batch(cfg, name, probs, seed=cfg.eval_seed + start, device=device, spec=spec, mode=mode)
+    cells = [(m, a) for m in cfg.action_modes for a in cfg.attacks] if name in BASELINES else [(mode, attack)]
+    return [{"policy": label, "train_seed": train_seed, "R": r, "action_mode": m, "attack": a, "episode": e,
+             **{k: float(v[i]) for k, v in metrics.items()}}
+            for m, a in cells for i, (r, e) in enumerate(chunk)]
 
 
-def evaluate_policy(cfg: EvalConfig, name: str, device, progress=None, label: str | None = None) -> list[dict]:
-    """Per-episode rows for one policy over the whole R grid (batched ``max_batch`` at a time)."""
-    rows = []
-    for start, chunk in rollout_chunks(cfg):
-        rows += evaluate_chunk(cfg, name, label or name, start, chunk, device)
-        if progress is not None:
-            progress.update(len(chunk))
-    return rows
-
-
-TABLE_METRICS = ("nmac_events", "min_separation", "nmac_time", "completed_flights", "mean_delay")
-
-
-def group_by_policy_and_r(records: list[dict]) -> dict[tuple, list[dict]]:
-    groups: dict[tuple, list[dict]] = {}
-    for record in records:
-        groups.setdefault((record["policy"], record["R"]), []).append(record)
-    return groups
-
-
-def add_statistics(entry: dict, name: str, values: list[float]) -> dict:
-    """``<name>_mean``, ``<name>_std`` (population) and ``<name>_sem`` of ``values``, NaNs skipped."""
-    x = torch.tensor(values, dtype=torch.float64)
-    x = x[torch.isfinite(x)]
-    n = x.numel()
-    entry[f"{name}_mean"] = float(x.mean()) if n else math.nan
-    entry[f"{name}_std"] = float(x.std(unbiased=False)) if n else math.nan
-    entry[f"{name}_sem"] = float(x.std() / math.sqrt(n)) if n > 1 else math.nan
-    return entry
-
-
-def summarise(rows: list[dict]) -> list[dict]:
-    """Mean, std and standard error per (policy, R) for :data:`SUMMARY_METRICS` (NaNs skipped)."""
-    out = []
-    for (policy, r), items in group_by_policy_and_r(rows).items():
-        entry = {"policy": policy, "R": r, "episodes": len(items)}
-        for k in SUMMARY_METRICS:
-            add_statistics(entry, k, [it[k] for it in items])
-        out.append(entry)
-    return out
-
-
-def markdown_table(summary: list[dict], metrics=TABLE_METRICS) -> str:
-    """Markdown table, one row per summary entry (policy, R), each metric as mean ± std."""
-    lines = ["| policy | R | " + " | ".join(metrics) + " |", "|---|---|" + "---|" * len(metrics)]
-    for s in summary:
-        cells = [f"{s[f'{m}_mean']:.2f} ± {s[f'{m}_std']:.2f}" for m in metrics]
-        lines.append(f"| {s['policy']} | {s['R']:.2f} | " + " | ".join(cells) + " |")
-    return "\n".join(lines)
-
-
-def _write_csv(path: Path, rows: list[dict]) -> None:
-    with open(path, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
-        writer.writeheader()
-        writer.writerows(rows)
-
-
-def plot_safety_vs_r(summary: list[dict], path: Path, title: str = "Safety under GPS corruption") -> Path:
-    """The paper's Fig. 3: NMAC events and minimum separation vs R, mean ± std bands per policy."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
-    for policy in dict.fromkeys(s["policy"] for s in summary):
-        pts = sorted((s for s in summary if s["policy"] == policy), key=lambda s: s["R"])
-        r = [s["R"] for s in pts]
-        for ax, metric, label in ((axes[0], "nmac_events", "NMAC events / episode"),
-                                  (axes[1], "min_separation", "minimum separation [m]")):
-            mean = torch.tensor([s[f"{metric}_mean"] for s in pts])
-            std = torch.tensor([s[f"{metric}_std"] for s in pts])
-            line, = ax.plot(r, mean, marker="o", ms=3, label=policy)
-            ax.fill_between(r, mean - std, mean + std, color=line.get_color(), alpha=0.2)
-            ax.set_xlabel("corruption probability R")
-            ax.set_ylabel(label)
-    axes[0].legend(fontsize=8)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+def _tasks(cfg: EvalConfig) -> list[tuple]:
+    """Every batched rollout of the sweep: (name, label, train_seed, mode, attack, start, chunk)."""
+    tasks = []
+    for name, (label, train_seed) in zip(cfg.policies, cfg.policy_cells()):
+        cells = [(cfg.action_modes[0], cfg.attacks[0])] if name in BASELINES else \
+            [(m, a) for m in cfg.action_modes for a in cfg.attacks]
+        tasks += [(str(name), label, train_seed, m, a, start, chunk)
+                  for m, a in cells for start, chunk in rollout_chunks(cfg)]
+    return tasks
 
 
 def _workers(cfg: EvalConfig, tasks: int) -> int:
@@ -263,24 +264,23 @@ def _evaluate_in_worker(cfg: EvalConfig, threads: int, *task) -> list[dict]:
     return evaluate_chunk(cfg, *task, device=torch.device(cfg.device))
 
 
-def _evaluate_all(cfg: EvalConfig, bar) -> list[dict]:
-    """Rows of every policy, in policy order. Every batched rollout (policy, chunk of the grid) is
-    independent and seeded by its chunk, so with several workers the rollouts are spread over
-    processes with a share of the threads each; the rows are the same as the serial ones."""
-    jobs = [(str(name), str(label)) for name, label in zip(cfg.policies, cfg.labels or cfg.policies)]
-    tasks = [(name, label, start, chunk) for name, label in jobs for start, chunk in rollout_chunks(cfg)]
+def _evaluate_all(cfg: EvalConfig, tasks: list[tuple], bar) -> list[dict]:
+    """Rows of every task, in task order. Every batched rollout is independent and seeded by its
+    chunk, so with several workers the rollouts are spread over processes with a share of the
+    threads each; the rows are the same as the serial ones."""
     workers = _workers(cfg, len(tasks))
     if workers == 1:
         rows = []
-        for name, label in jobs:
-            bar.set_postfix_str(label)
-            rows += evaluate_policy(cfg, name, torch.device(cfg.device), progress=bar, label=label)
+        for task in tasks:
+            bar.set_postfix_str(f"{task[1]} {task[3]} {task[4]}")
+            rows += evaluate_chunk(cfg, *task, device=torch.device(cfg.device))
+            bar.update(len(task[-1]))
         return rows
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
     threads = max(1, (cfg.threads or torch.get_num_threads()) // workers)
-    bar.set_postfix_str(f"{len(tasks)} rollouts of {len(jobs)} policies in {workers} processes")
+    bar.set_postfix_str(f"{len(tasks)} rollouts in {workers} processes")
     with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
         futures = [pool.submit(_evaluate_in_worker, cfg, threads, *task) for task in tasks]
         rows = []
@@ -290,21 +290,50 @@ def _evaluate_all(cfg: EvalConfig, bar) -> list[dict]:
     return rows
 
 
+def _efficiency(cfg: EvalConfig, summary: list[dict]) -> None:
+    """Add ``completed_fraction``: mean completed flights over the no-control baseline's mean on
+    the same episodes (its rollouts are run here when ``no_control`` is not among the policies)."""
+    reference = [s for s in summary if s["policy"] == "no_control"]
+    if not reference:
+        rows = []
+        for start, chunk in rollout_chunks(cfg):
+            rows += evaluate_chunk(cfg, "no_control", "no_control", None, cfg.action_modes[0], cfg.attacks[0], start,
+                                   chunk, torch.device(cfg.device))
+        reference = summarise(rows)
+    base = {round(s["R"], 6): s["completed_flights_mean"] for s in reference}
+    for s in summary:
+        ref = base.get(round(s["R"], 6), math.nan)
+        s["completed_fraction"] = s["completed_flights_mean"] / ref if ref else math.nan
+
+
 def run(cfg: EvalConfig) -> dict:
+    tasks = _tasks(cfg)
     run_dir = prepare_run(cfg, "evaluate")
-    total = len(cfg.policies) * len(cfg.corruption_probs) * cfg.episodes
     from tqdm.auto import tqdm
 
-    with tqdm(total=total, desc="evaluate (episodes)", disable=not cfg.progress) as bar:
-        rows = _evaluate_all(cfg, bar)
-    summary = summarise(rows)
-    _write_csv(run_dir / "episodes.csv", rows)
+    with tqdm(total=sum(len(t[-1]) for t in tasks), desc="evaluate (episodes)", disable=not cfg.progress) as bar:
+        rows = _evaluate_all(cfg, tasks, bar)
+        check_unique(rows)
+        table, chosen = strongest_rows(rows, cfg.attacks)
+        cells = rows + (chosen if len(cfg.attacks) > 1 else [])
+        summary = summarise(cells, ci=True, reps=cfg.bootstrap_reps)
+        _efficiency(cfg, summary)
+    metric_columns = [k for k in METRIC_NAMES if k not in EPISODE_COLUMNS]
+    write_csv(run_dir / "episodes.csv", rows, [*EPISODE_COLUMNS, *metric_columns])
     (run_dir / "episodes.json").write_text(json.dumps(rows, indent=1))
-    _write_csv(run_dir / "summary.csv", summary)
-    table = markdown_table(summary)
-    (run_dir / "summary.md").write_text(table + "\n")
+    write_csv(run_dir / "strongest.csv", table, STRONGEST_COLUMNS)
+    write_csv(run_dir / "summary.csv", summary)
+    improvement = improvements(cells, reps=max(100, cfg.bootstrap_reps // 2))
+    if improvement:
+        write_csv(run_dir / "improvement.csv", improvement)
+    shown = [s for s in summary if len(cfg.attacks) == 1 or s["attack"] == "strongest"]
+    text = markdown_table(shown)
+    (run_dir / "summary.md").write_text(markdown_table(summary) + "\n")
     if cfg.plot:
-        plot_safety_vs_r(summary, run_dir / "fig3_safety_vs_R.png")
-    print(table)
+        labelled = [dict(s, line=f"{s['policy']} ({s['action_mode']})" if len(cfg.action_modes) > 1 else s["policy"])
+                    for s in shown]
+        plot_safety_vs_r(labelled, run_dir / "fig3_safety_vs_R.png", label_key="line",
+                         title="Safety under GPS corruption" + (" (strongest attack)" if len(cfg.attacks) > 1 else ""))
+    print(text)
     print(f"\nresults in {run_dir}")
-    return {"run_dir": str(run_dir), "summary": summary}
+    return {"run_dir": str(run_dir), "summary": summary, "strongest": table}

@@ -8,14 +8,15 @@ from pathlib import Path
 
 import torch
 
-from torchrl_suas.recipes.evaluate import (
+from torchrl_suas.analysis.figures import plot_safety_vs_r
+from torchrl_suas.analysis.tables import (
     SUMMARY_METRICS,
     TABLE_METRICS,
     add_statistics,
     group_by_policy_and_r,
     markdown_table,
-    plot_safety_vs_r,
 )
+
 PAPER_CLAIMS = (
     "near-zero NMACs for the robust policy up to R ~ 0.35 (nominal: up to R ~ 0.25)",
     "at R = 0.95: about 18 NMACs per episode for the nominal policy against about 5 for the robust one",
@@ -163,6 +164,96 @@ def claims_section(summary: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def _ci_cell(s: dict) -> str:
+    return f"{s['nmac_events_iqm']:.2f} [{s['nmac_events_iqm_lo']:.2f}, {s['nmac_events_iqm_hi']:.2f}]"
+
+
+def _mean_cell(s: dict) -> str:
+    return f"{s['nmac_events_mean']:.2f} [{s['nmac_events_ci_lo']:.2f}, {s['nmac_events_ci_hi']:.2f}]"
+
+
+def ci_table(cells: list[dict], mode: str, attack: str, fmt, policies=None) -> str:
+    """Markdown table, one row per R and one column per policy, of ``fmt(cell)`` for one
+    (action mode, attack)."""
+    chosen = [s for s in cells if s["action_mode"] == mode and s["attack"] == attack]
+    policies = [p for p in (policies or dict.fromkeys(s["policy"] for s in chosen)) if any(s["policy"] == p for s in chosen)]
+    by = {(s["policy"], round(s["R"], 6)): s for s in chosen}
+    lines = ["| R | " + " | ".join(policies) + " |", "|---|" + "---|" * len(policies)]
+    for r in sorted({r for _, r in by}):
+        lines.append(f"| {r:.2f} | " + " | ".join(fmt(by[p, r]) if (p, r) in by else "" for p in policies) + " |")
+    return "\n".join(lines)
+
+
+def _efficiency_cell(s: dict) -> str:
+    return (f"{s['mean_delay_mean']:.0f} [{s['mean_delay_ci_lo']:.0f}, {s['mean_delay_ci_hi']:.0f}] s, "
+            f"{s.get('completed_fraction', float('nan')):.2f}")
+
+
+def _entropy_table(names) -> str:
+    from torchrl_suas.pretrained import info, shipped_path
+
+    lines = ["| policy | final entropy [nats] (ln 3 = 1.099) |", "|---|---|"]
+    for name in names:
+        if shipped_path(name) is not None:
+            entropy = info(name).get("training_log_summary", {}).get("loss/entropy", float("nan"))
+            lines.append(f"| {name} | {entropy:.3f} |")
+    return "\n".join(lines)
+
+
+def robustness_section(cells: list[dict], rows: list[dict], suite: list[str], seeds: list[int],
+                       reps: int = 2000) -> str:
+    """The cross-seed robustness answer: NMAC IQM with 95% CIs under the paper's protocol and the
+    strongest attack, greedy and sampled; efficiency next to it; P(improvement) of ``robust``
+    against ``nominal`` and ``neither``; which attack was strongest; greedy/sampled agreement."""
+    from torchrl_suas.analysis.tables import improvements
+
+    attacks = [suite[0]] + (["strongest"] if len(suite) > 1 else [])
+    modes = list(dict.fromkeys(s["action_mode"] for s in cells))
+    order = [p for p in ("nominal", "robust", "inv_only", "anchor_only", "neither") if any(s["policy"] == p for s in cells)]
+    out = [f"## Robustness across training seeds {seeds} (95% stratified bootstrap CIs)\n",
+           f"Suite: {', '.join(f'`{a}`' for a in suite)}; `strongest` is, per (policy, training seed, R, action "
+           "mode), the entry with the most NMAC events per episode (at R = 0 the first entry). CIs resample training "
+           "seeds and episodes (`torchrl_suas.analysis.stats`); with one training seed they cover episode noise only "
+           "and say nothing about training-run variance.\n"]
+    for attack in attacks:
+        for mode in modes:
+            out += [f"### NMAC events per episode, IQM [95% CI]: {attack}, {mode}\n",
+                    ci_table(cells, mode, attack, _ci_cell, order), "",
+                    f"Mean NMAC events per episode [95% CI], {attack}, {mode}:\n",
+                    ci_table(cells, mode, attack, _mean_cell, order), "",
+                    f"Efficiency, {attack}, {mode}: mean delay per completed flight [95% CI], completed flights as a "
+                    "fraction of the no-control baseline's on the same episodes\n",
+                    ci_table(cells, mode, attack, _efficiency_cell, order), ""]
+    pairs = []
+    for reference in ("nominal", "neither"):
+        pairs += [dict(p, reference=reference) for p in improvements(rows, reference=reference, reps=reps // 2)
+                  if p["policy"] == "robust" and p["attack"] in attacks]
+    if pairs:
+        out += ["### P(robust has fewer NMAC events than the reference) [95% CI]\n",
+                "| R | reference | attack | action mode | P(improvement) |", "|---|---|---|---|---|"]
+        out += [f"| {p['R']:.2f} | {p['reference']} | {p['attack']} | {p['action_mode']} | "
+                f"{p['p']:.2f} [{p['p_lo']:.2f}, {p['p_hi']:.2f}] |"
+                for p in sorted(pairs, key=lambda p: (p["reference"], p["attack"], p["action_mode"], p["R"]))]
+        out.append("")
+    if len(modes) > 1:
+        disagree = []
+        for attack in attacks:
+            g = {(s["policy"], s["R"]): s for s in cells if s["attack"] == attack and s["action_mode"] == modes[0]}
+            for s in cells:
+                if s["attack"] == attack and s["action_mode"] == modes[1] and (s["policy"], s["R"]) in g:
+                    o = g[s["policy"], s["R"]]
+                    if s["nmac_events_ci_lo"] > o["nmac_events_ci_hi"] or o["nmac_events_ci_lo"] > s["nmac_events_ci_hi"]:
+                        disagree.append(f"{s['policy']} at R = {s['R']:.2f} ({attack}: {modes[0]} "
+                                        f"{o['nmac_events_mean']:.2f}, {modes[1]} {s['nmac_events_mean']:.2f})")
+        total = sum(1 for s in cells if s["action_mode"] == modes[1] and s["attack"] in attacks)
+        out += ["### Greedy against sampled\n",
+                f"Mean NMAC CIs that do not overlap: {len(disagree)} of {total} (policy, R, attack) cells"
+                + (": " + "; ".join(disagree) if disagree else "") + ".\n"]
+    names = [p if seed == 0 else f"{p}_seed{seed}" for seed in seeds for p in order]
+    out += ["### Final training entropy of the shipped policies\n", _entropy_table(names), ""]
+    return "\n".join(out) + "\n"
+
+
 def versions() -> str:
     import tensordict
     import torchrl
@@ -185,7 +276,7 @@ def shipped_section(names) -> str:
 
 
 def write_report(run_dir: Path, summary: list[dict], stages: list[dict], config_yaml: str, command: str,
-                 figures: dict[str, Path], shipped=()) -> Path:
+                 figures: dict[str, Path], shipped=(), robustness: str = "") -> Path:
     """``report.md``: figures, tables, config, commands, versions, wall-clock per stage, paper claims
     (and, for ``pretrained=true``, where the shipped policies come from)."""
     rel = {k: Path(v).relative_to(run_dir) for k, v in figures.items()}
@@ -201,7 +292,7 @@ Versions: {versions()}
 
 """ + "\n".join(f"![{k}]({v})" for k, v in rel.items()) + f"""
 
-## Results (mean ± std; {'across seeds' if summary and summary[0].get('seeds', 1) > 1 else 'across episodes'})
+## Results: the paper's protocol (mean ± std over the episodes of every training seed)
 
 {results_table(summary)}
 
@@ -217,6 +308,7 @@ Versions: {versions()}
 
 {claims_section(summary)}
 
+{robustness}
 ## Stages (wall-clock seconds on this machine, when each stage ran)
 
 | stage | wall-clock [s] | command |

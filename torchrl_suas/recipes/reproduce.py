@@ -18,14 +18,16 @@ are skipped and an interrupted training resumes from its latest checkpoint.
 from __future__ import annotations
 
 import dataclasses
+import math
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from torchrl_suas.analysis.tables import read_episodes_csv, strongest_rows, summarise, write_csv
 from torchrl_suas.recipes.common import prepare_run
-from torchrl_suas.recipes.config import RecipeConfig, check, to_yaml
-from torchrl_suas.recipes.evaluate import PAPER_GRID
-from torchrl_suas.recipes.pipeline import VARIANTS, evaluation_stage, training_stage
+from torchrl_suas.recipes.config import RecipeConfig, check, parse_config, to_yaml
+from torchrl_suas.recipes.evaluate import PAPER_GRID, SUITE_GRID, EvalConfig
+from torchrl_suas.recipes.pipeline import VARIANTS, _overrides, evaluation_stage, training_stage
 
 PRESETS = {
     # a smoke run: minutes on 2 cores; its numbers are not the paper's
@@ -36,6 +38,11 @@ PRESETS = {
                   train={}, train_env={}, eval_env={}),
 }
 POLICIES = ("nominal", "robust", "inv_only", "anchor_only", "neither")
+#: The evaluation protocols of ``suite=``: evaluate overrides of the sweep stage.
+SUITE_PROTOCOLS = {
+    "paper": {"attack": "first_order", "attack_target": "teacher"},
+    "strongest": {"attacks": "strongest", "action_modes": ["greedy", "sampled"]},
+}
 #: Seconds per unit of work on the 2-core reference machine (README, Performance), for the ETA only:
 #: per agent-transition of phase 1 / phase 2, and per simulated second of an evaluation episode.
 COST_PER_UNIT = {"train": 1 / 3400, "robust": 1 / 2000, "episode_s": 0.28 / 1000}
@@ -51,8 +58,11 @@ class ReproduceConfig(RecipeConfig):
     uses ``env`` on top of the preset's evaluation scenario: the paper scenario for ``paper``, a 300 s
     horizon for ``quick``). variants: ablations to train besides ``full``. workers: processes for
     the phase-2 trainings and the sweep. pretrained: do not train (stages 1-3); sweep the shipped
-    policies of the ``paper`` preset instead (training seeds 0 and 1; ``seeds`` defaults to [0]), then
-    write the figures and report.
+    policies of the ``paper`` preset instead (any shipped training seeds; ``seeds`` defaults to [0]),
+    then write the figures and report. suite: the evaluation protocol: ``paper`` (the first-order
+    attack from the nominal teacher's critic, greedy actions) or ``strongest`` (``attacks=strongest``,
+    greedy and sampled actions, on ``SUITE_GRID`` unless ``corruption_probs`` is given; the paper's
+    protocol is its first column).
     """
 
     preset: str = "quick"
@@ -65,6 +75,8 @@ class ReproduceConfig(RecipeConfig):
     variants: list = field(default_factory=lambda: ["inv_only", "anchor_only", "neither"])
     workers: int = 1
     pretrained: bool = False
+    suite: str = "paper"
+
 
     def __post_init__(self):
         super().__post_init__()
@@ -75,6 +87,7 @@ class ReproduceConfig(RecipeConfig):
               self.total_agent_transitions)
         check(self.episodes >= 0, "episodes", ">= 0 (0: the preset's)", self.episodes)
         check(self.workers >= 1, "workers", ">= 1", self.workers)
+        check(self.suite in SUITE_PROTOCOLS, "suite", f"one of {sorted(SUITE_PROTOCOLS)}", self.suite)
         if self.pretrained and not self.seeds:
             self.seeds = [0]
         if self.pretrained:
@@ -83,8 +96,11 @@ class ReproduceConfig(RecipeConfig):
                   f"shipped training seeds {shipped} with pretrained=true", self.seeds)
 
     def resolved(self, name: str):
-        """A field's value, or the preset's when the field is empty / zero."""
+        """A field's value, or the preset's when the field is empty / zero (the suite's grid for
+        ``corruption_probs`` with ``suite=strongest``)."""
         value = getattr(self, name)
+        if not value and name == "corruption_probs" and self.suite == "strongest":
+            return list(SUITE_GRID)
         return value if value else PRESETS[self.preset][name]
 
 
@@ -138,7 +154,7 @@ def run_seed(cfg, root: Path, seed: int, given: dict[str, str] | None = None,
         records.append(rec)
         checkpoints[name] = rec["result"]["checkpoint"]
     sweep = {"episodes": cfg.resolved("episodes"), "corruption_probs": cfg.resolved("corruption_probs"),
-             "attack": "first_order", "attack_target": "teacher"}
+             **SUITE_PROTOCOLS[cfg.suite]}
     eval_common = {"device": cfg.device, "threads": cfg.threads, "progress": cfg.progress, "workers": cfg.workers,
                    "env": {**preset["eval_env"], **cfg.env},
                    "eval_seed": 20_000 + 1000 * seed}
@@ -208,14 +224,25 @@ def run(cfg: ReproduceConfig) -> dict:
     seeds = [int(s) for s in cfg.resolved("seeds")]
     given = {seed: shipped_policies(cfg, seed) if cfg.pretrained else {} for seed in seeds}
     progress = PipelineProgress(stage_plan(cfg, seeds, given[seeds[0]]), enabled=cfg.progress, desc="reproduce")
-    stages, summaries, first = [], [], None
+    stages, rows, fractions, first = [], [], {}, None
     for seed in seeds:
         records, checkpoints = run_seed(cfg, root, seed, given[seed], progress=progress)
         first = first or checkpoints
         stages += records
-        summaries.append(records[-1]["result"]["summary"])
+        rows += read_episodes_csv(records[-1]["result"]["episodes_csv"], train_seed=seed)
+        for s in records[-1]["result"]["summary"]:
+            fractions.setdefault((s["policy"], s["R"], s["action_mode"], s["attack"]), []).append(
+                s.get("completed_fraction", math.nan))
     progress.close()
-    summary = report.combine_seeds(summaries)
+    suite = parse_config(EvalConfig, _overrides(SUITE_PROTOCOLS[cfg.suite])).attacks
+    table, chosen = strongest_rows(rows, suite)
+    cells = summarise(rows + (chosen if len(suite) > 1 else []), ci=True)
+    for s in cells:  # mean over the training seeds of each seed's fraction of its own no-control flights
+        seed_fractions = fractions.get((s["policy"], s["R"], s["action_mode"], s["attack"]), [])
+        s["completed_fraction"] = sum(seed_fractions) / len(seed_fractions) if seed_fractions else math.nan
+    write_csv(root / "results_all.csv", cells)
+    write_csv(root / "strongest.csv", table)
+    summary = [s for s in cells if (s["action_mode"], s["attack"]) == ("greedy", suite[0])]  # the paper's protocol
     report.write_results_csv(summary, root / "results.csv")
     (root / "results.md").write_text(report.results_table(summary) + "\n")
     fig_dir = root / "figures"
@@ -232,7 +259,9 @@ def run(cfg: ReproduceConfig) -> dict:
     }
     command = "torchrl-suas " + " ".join(["reproduce", *sys.argv[2:]]) if len(sys.argv) > 1 else "reproduce (API)"
     shipped = [Path(checkpoint).stem for per_seed in given.values() for checkpoint in per_seed.values()]
-    path = report.write_report(root, summary, stages, to_yaml(cfg), command, figures, shipped=shipped)
+    robustness = report.robustness_section(cells, rows + (chosen if len(suite) > 1 else []), suite, seeds)
+    path = report.write_report(root, summary, stages, to_yaml(cfg), command, figures, shipped=shipped,
+                               robustness=robustness)
     print(report.results_table(summary))
     print(f"\nreport: {path}")
     return {"run_dir": str(root), "report": str(path), "summary": summary, "stages": stages}

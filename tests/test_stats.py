@@ -1,0 +1,88 @@
+"""Cross-seed statistics (torchrl_suas.analysis.stats): hand-computed cases and rliable agreement."""
+
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from torchrl_suas.analysis.stats import (
+    check_unique,
+    interval_estimates,
+    probability_of_improvement,
+    score_matrix,
+    strongest,
+)
+
+
+def test_bootstrap_by_hand():
+    """One seed, episodes [0, 2]: a replicate's mean is 0, 1 or 2 with probabilities 1/4, 1/2, 1/4,
+    so the 95% percentile interval is [0, 2]; the IQM of 0..7 is mean(2, 3, 4, 5) = 3.5."""
+    est = interval_estimates(np.array([[0.0, 2.0]]), reps=4000)
+    assert est["mean"] == 1.0 and (est["mean_lo"], est["mean_hi"]) == (0.0, 2.0)
+    assert interval_estimates(np.arange(8.0)[None], reps=200)["iqm"] == 3.5
+    const = interval_estimates(np.full((3, 5), 4.0), reps=200)
+    assert const["mean_lo"] == const["mean_hi"] == const["iqm_lo"] == const["iqm_hi"] == 4.0
+
+
+def test_probability_of_improvement_by_hand():
+    """Fewer is better. X = {1, 2}, Y = {0, 3} on one episode: X < Y in 2 of 4 pairs -> 0.5;
+    X = {0, 0}, Y = {0, 1}: pairs (0,0) tie 1/2, (0,1) win: (0.5 + 1 + 0.5 + 1) / 4 = 0.75."""
+    assert probability_of_improvement(np.array([[1.0], [2.0]]), np.array([[0.0], [3.0]]), reps=100)["p"] == 0.5
+    assert probability_of_improvement(np.array([[0.0], [0.0]]), np.array([[0.0], [1.0]]), reps=100)["p"] == 0.75
+    same = probability_of_improvement(np.ones((2, 4)), np.ones((2, 4)), reps=100)
+    assert same["p"] == same["p_lo"] == same["p_hi"] == 0.5
+
+
+def test_bootstrap_matches_rliable():
+    """The vectorised resampling is rliable's StratifiedBootstrap(task_bootstrap=True): same point
+    estimates, and CIs within Monte-Carlo error of rliable's own."""
+    from rliable import library, metrics
+
+    rng = np.random.RandomState(0)
+    scores = rng.poisson(1.0, (5, 60)).astype(float)
+    ours = interval_estimates(scores, reps=5000)
+    np.random.seed(0)  # rliable draws from numpy's global generator
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        point, ci = library.get_interval_estimates(
+            {"a": scores}, lambda x: np.array([metrics.aggregate_iqm(x), metrics.aggregate_mean(x)]),
+            task_bootstrap=True, reps=5000)
+    assert ours["iqm"] == pytest.approx(point["a"][0]) and ours["mean"] == pytest.approx(point["a"][1])
+    assert [ours["iqm_lo"], ours["mean_lo"]] == pytest.approx(ci["a"][0], abs=0.04)
+    assert [ours["iqm_hi"], ours["mean_hi"]] == pytest.approx(ci["a"][1], abs=0.04)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.integers(0, 6), min_size=2, max_size=12), st.integers(0, 2**31 - 1))
+def test_intervals_contain_the_estimate_and_are_seeded(values, seed):
+    m = np.array(values, dtype=float).reshape(1, -1)
+    a, b = interval_estimates(m, reps=300, seed=seed), interval_estimates(m, reps=300, seed=seed)
+    assert a == b
+    assert min(values) <= a["mean_lo"] <= a["mean"] + 1e-12 and a["mean"] <= a["mean_hi"] + 1e-12 <= max(values) + 1e-9
+    p = probability_of_improvement(m, m[:, ::-1], reps=200, seed=seed)
+    assert 0.0 <= p["p_lo"] <= p["p_hi"] <= 1.0
+
+
+def _row(policy, seed, r, attack, episode, nmac, mode="greedy"):
+    return {"policy": policy, "train_seed": seed, "R": r, "action_mode": mode, "attack": attack,
+            "episode": episode, "nmac_events": nmac}
+
+
+def test_strongest_picks_the_most_nmacs():
+    rows = [_row("p", 0, 0.5, "a", e, x) for e, x in enumerate([1, 1])]
+    rows += [_row("p", 0, 0.5, "b", e, x) for e, x in enumerate([0, 3])]
+    rows += [_row("p", 0, 0.5, "c", e, x) for e, x in enumerate([2, 1])]  # ties b: b is earlier
+    rows += [_row("p", 0, 0.0, a, 0, x) for a, x in (("a", 0), ("b", 5))]  # R = 0: the first entry
+    pick = strongest(rows, ["a", "b", "c"])
+    assert pick[("p", 0, 0.5, "greedy")] == "b" and pick[("p", 0, 0.0, "greedy")] == "a"
+
+
+def test_score_matrix_and_duplicates():
+    rows = [_row("p", s, 0.5, "a", e, 10 * s + e) for s in (0, 1) for e in (1, 0)]
+    assert score_matrix(rows, "nmac_events").tolist() == [[0, 1], [10, 11]]
+    with pytest.raises(ValueError, match="different episode counts"):
+        score_matrix(rows[:3], "nmac_events")
+    with pytest.raises(ValueError, match="duplicate evaluation rows for policy='p' train_seed=0"):
+        check_unique(rows + rows[:1])

@@ -1,0 +1,47 @@
+"""Matplotlib figures of evaluation summaries (the paper's Figs. 3 and 5 layout)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+__all__ = ["plot_safety_vs_r"]
+
+
+def _band(pts: list[dict], metric: str):
+    """The mean's 95% bootstrap CI where the summary has it, else mean ± one standard error."""
+    mean = [s[f"{metric}_mean"] for s in pts]
+    if all(f"{metric}_ci_lo" in s for s in pts):
+        return mean, [s[f"{metric}_ci_lo"] for s in pts], [s[f"{metric}_ci_hi"] for s in pts], "95% CI of the mean"
+    sem = [s.get(f"{metric}_sem", float("nan")) for s in pts]
+    sem = [0.0 if e != e else e for e in sem]
+    return mean, [m - e for m, e in zip(mean, sem)], [m + e for m, e in zip(mean, sem)], "mean ± s.e."
+
+
+def plot_safety_vs_r(summary: list[dict], path: Path, title: str = "Safety under GPS corruption",
+                     label_key: str = "policy") -> Path:
+    """NMAC events, minimum separation and delay vs R, one line per ``label_key`` value, with the
+    mean's confidence band (never below zero for counts: a CI, not ± std)."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(14, 3.8))
+    band_name = ""
+    for label in dict.fromkeys(s[label_key] for s in summary):
+        pts = sorted((s for s in summary if s[label_key] == label), key=lambda s: s["R"])
+        r = [s["R"] for s in pts]
+        for ax, metric, ylabel in ((axes[0], "nmac_events", "NMAC events / episode"),
+                                   (axes[1], "min_separation", "minimum separation [m]"),
+                                   (axes[2], "mean_delay", "mean delay per completed flight [s]")):
+            mean, lo, hi, band_name = _band(pts, metric)
+            line, = ax.plot(r, mean, marker="o", ms=3, label=label)
+            ax.fill_between(r, lo, hi, color=line.get_color(), alpha=0.2)
+            ax.set_xlabel("corruption probability R")
+            ax.set_ylabel(ylabel)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"{title} (bands: {band_name})")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

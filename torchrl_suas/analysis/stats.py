@@ -1,0 +1,157 @@
+"""Statistics of evaluation episodes across training seeds, with rliable (Agarwal et al., 2021).
+
+The unit of an evaluation is one episode of one trained policy (one training seed). For a cell
+(policy, R, action mode, attack) the episodes form a score matrix ``[seeds, episodes]``: rliable's
+``[runs, tasks]``. Every interval here is the percentile bootstrap of rliable's
+``StratifiedBootstrap(task_bootstrap=True)`` (:func:`stratified_bootstrap`): each replicate resamples
+the episode columns with replacement and, within each column, the training seeds with replacement
+(a two-level bootstrap over both sources of variance); point estimates are rliable's metrics. With one training seed it is the plain bootstrap over episodes, and the CI says nothing
+about the spread across training runs.
+
+- :func:`interval_estimates`: the IQM and the mean, each with its 95% CI;
+- :func:`probability_of_improvement`: ``P(X has fewer events than Y)`` (rliable's
+  Mann-Whitney-based estimator on negated scores: ties count one half), with its CI;
+- :func:`strongest`: per (policy, training seed, R, action mode), the attack of the suite with the
+  most NMAC events per episode.
+
+Bootstraps are seeded (``seed``), so every table is reproducible.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Iterable, Sequence
+
+import numpy as np
+
+__all__ = ["CELL", "interval_estimates", "probability_of_improvement", "score_matrix", "strongest", "stratified_bootstrap",
+           "check_unique"]
+
+#: The columns that identify one evaluated cell of episodes (besides the training seed).
+CELL = ("policy", "R", "action_mode", "attack")
+
+
+def check_unique(rows: Iterable[dict]) -> None:
+    """Raise ``ValueError`` naming the first (policy, train_seed, R, action_mode, attack, episode)
+    that appears twice: merging duplicate rows would count one training run twice."""
+    seen = set()
+    for r in rows:
+        key = (r["policy"], r.get("train_seed"), round(float(r["R"]), 6), r["action_mode"], r["attack"], r["episode"])
+        if key in seen:
+            raise ValueError(f"duplicate evaluation rows for policy={key[0]!r} train_seed={key[1]!r} R={key[2]} "
+                             f"action_mode={key[3]} attack={key[4]} episode={key[5]}")
+        seen.add(key)
+
+
+def score_matrix(rows: Sequence[dict], metric: str) -> np.ndarray:
+    """``[seeds, episodes]`` of ``metric`` for the rows of one cell (each seed's episodes in order).
+
+    Raises:
+        ValueError: when the training seeds do not have the same number of episodes.
+    """
+    per_seed: dict = {}
+    for r in sorted(rows, key=lambda r: r["episode"]):
+        per_seed.setdefault(r.get("train_seed"), []).append(float(r[metric]))
+    lengths = {len(v) for v in per_seed.values()}
+    if len(lengths) != 1:
+        raise ValueError(f"{metric}: training seeds with different episode counts {sorted(lengths)}")
+    return np.array([per_seed[k] for k in per_seed], dtype=np.float64)
+
+
+def stratified_bootstrap(matrix: np.ndarray, reps: int, rng: np.random.Generator,
+                         tasks: np.ndarray | None = None) -> np.ndarray:
+    """``reps`` resamples ``[reps, seeds, episodes]`` of ``matrix`` (``[seeds, episodes]``): rliable's
+    ``StratifiedBootstrap(task_bootstrap=True)``, vectorised over replicates.
+
+    Each replicate draws episode columns with replacement (``tasks``, ``[reps, episodes]``, when
+    given: shared by paired matrices) and, independently for every drawn column, training seeds
+    with replacement. rliable draws the same indices one replicate at a time in Python (about
+    0.3 ms each, minutes for a suite's summary) and from numpy's global generator whatever
+    ``random_state`` it is given; this one is seeded and takes milliseconds.
+    """
+    seeds, episodes = matrix.shape
+    if tasks is None:
+        tasks = rng.integers(episodes, size=(reps, episodes))
+    runs = rng.integers(seeds, size=(reps, seeds, episodes))
+    return matrix[runs, tasks[:, None, :]]
+
+
+def _percentile_ci(values: np.ndarray, size: float = 0.95) -> tuple[float, float]:
+    lo, hi = np.percentile(values, [50 * (1 - size), 50 * (1 + size)])
+    return float(lo), float(hi)
+
+
+def _nanmean(x: np.ndarray, axis=None):
+    with np.errstate(invalid="ignore"):
+        finite = np.isfinite(x)
+        return np.where(finite, x, 0.0).sum(axis=axis) / finite.sum(axis=axis)
+
+
+def interval_estimates(matrix: np.ndarray, reps: int = 2000, seed: int = 0, iqm: bool = True) -> dict[str, float]:
+    """IQM and mean of ``matrix`` (``[seeds, episodes]``) with 95% stratified-bootstrap CIs.
+
+    Returns ``{"iqm", "iqm_lo", "iqm_hi", "mean", "mean_lo", "mean_hi", "seeds", "episodes"}``. The
+    IQM is rliable's ``aggregate_iqm`` (the mean of the middle 50% of all scores); the mean skips NaN
+    entries (the delay of an episode without a completed flight), and the IQM is NaN when there are
+    any (or with ``iqm=False``).
+    """
+    from rliable import metrics
+    from scipy.stats import trim_mean
+
+    matrix = np.asarray(matrix, dtype=np.float64)
+    if matrix.ndim != 2 or matrix.size == 0:
+        raise ValueError(f"interval_estimates: expected a non-empty [seeds, episodes] matrix, got {matrix.shape}")
+    samples = stratified_bootstrap(matrix, reps, np.random.default_rng(seed)).reshape(reps, -1)
+    out = {"mean": float(_nanmean(matrix)), "iqm": math.nan, "iqm_lo": math.nan, "iqm_hi": math.nan}
+    out["mean_lo"], out["mean_hi"] = _percentile_ci(_nanmean(samples, axis=1))
+    if iqm and not np.isnan(matrix).any():
+        out["iqm"] = float(metrics.aggregate_iqm(matrix))
+        out["iqm_lo"], out["iqm_hi"] = _percentile_ci(trim_mean(samples, 0.25, axis=1))
+    out = {k: v if v == v else math.nan for k, v in out.items()}  # one NaN object: rows compare equal
+    return {**out, "seeds": matrix.shape[0], "episodes": matrix.shape[1]}
+
+
+def probability_of_improvement(x: np.ndarray, y: np.ndarray, reps: int = 2000, seed: int = 0) -> dict[str, float]:
+    """``P(X < Y)`` for lower-is-better scores (e.g. NMAC events), with its 95% bootstrap CI.
+
+    ``x`` and ``y`` are ``[seeds, episodes]`` matrices over the same episodes (column ``e`` is the same
+    traffic for both). Per episode, every training run of X is compared with every run of Y (ties
+    count 1/2): rliable's ``probability_of_improvement`` on the negated scores, averaged over
+    episodes. The bootstrap resamples the episodes (shared by X and Y: they are paired) and, within
+    each, the training runs of X and of Y independently.
+    """
+    from rliable import metrics
+
+    x, y = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
+    if x.ndim != 2 or y.ndim != 2 or x.shape[1] != y.shape[1]:
+        raise ValueError(f"probability_of_improvement: matrices of shapes {x.shape} and {y.shape} "
+                         "(expected [seeds, episodes] over the same episodes)")
+    rng = np.random.default_rng(seed)
+    tasks = rng.integers(x.shape[1], size=(reps, x.shape[1]))
+    bx, by = stratified_bootstrap(x, reps, rng, tasks), stratified_bootstrap(y, reps, rng, tasks)
+    wins = (by[:, None, :, :] > bx[:, :, None, :]) + 0.5 * (by[:, None, :, :] == bx[:, :, None, :])
+    lo, hi = _percentile_ci(wins.mean(axis=(1, 2, 3)))
+    return {"p": float(metrics.probability_of_improvement(-x, -y)), "p_lo": lo, "p_hi": hi}
+
+
+def strongest(rows: Sequence[dict], order: Sequence[str], metric: str = "nmac_events") -> dict[tuple, str]:
+    """Per (policy, train_seed, R, action_mode): the attack with the largest mean ``metric``.
+
+    Ties go to the earlier entry of ``order`` (the suite's order). At R = 0 no attack acts, so the
+    first entry stands for the suite there: picking the largest of equal-in-law estimates would only
+    select noise.
+    """
+    sums: dict = {}
+    for r in rows:
+        key = (r["policy"], r.get("train_seed"), float(r["R"]), r["action_mode"])
+        total, n = sums.setdefault(key, {}).get(r["attack"], (0.0, 0))
+        sums[key][r["attack"]] = (total + float(r[metric]), n + 1)
+    out = {}
+    for key, per_attack in sums.items():
+        ranked = [a for a in order if a in per_attack]
+        if key[2] == 0.0:
+            out[key] = ranked[0]
+            continue
+        means = {a: per_attack[a][0] / per_attack[a][1] for a in ranked}
+        out[key] = max(ranked, key=lambda a: (means[a], -ranked.index(a)))
+    return out

@@ -1,0 +1,153 @@
+"""Per-cell summaries of evaluation episodes, and their CSV / Markdown tables.
+
+A *cell* is one (policy, R, action mode, attack); its episodes may come from several training
+seeds. :func:`summarise` gives, per cell, the mean / std / standard error over all its episodes of
+every metric of :data:`SUMMARY_METRICS`, and, with ``ci=True``, the IQM and the mean of NMAC events
+and the mean minimum separation, delay and completed flights with 95% bootstrap CIs over training
+seeds and episodes (:mod:`torchrl_suas.analysis.stats`).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import numbers
+from pathlib import Path
+
+import torch
+
+from torchrl_suas.analysis.stats import interval_estimates, probability_of_improvement, score_matrix, strongest
+
+__all__ = ["SUMMARY_METRICS", "TABLE_METRICS", "CI_METRICS", "add_statistics", "group_by_cell",
+           "group_by_policy_and_r", "improvements", "markdown_table", "read_episodes_csv", "strongest_rows",
+           "summarise", "write_csv"]
+
+SUMMARY_METRICS = ("nmac_events", "min_separation", "nmac_time", "los_events", "completed_flights", "mean_delay")
+TABLE_METRICS = ("nmac_events", "min_separation", "nmac_time", "completed_flights", "mean_delay")
+#: Metrics that get a bootstrap CI of the mean in :func:`summarise` (``nmac_events`` also its IQM).
+CI_METRICS = ("nmac_events", "min_separation", "mean_delay", "completed_flights")
+_DEFAULT_CELL = {"action_mode": "greedy", "attack": "first_order@teacher"}
+
+
+def _cell(record: dict) -> tuple:
+    return (record["policy"], record["R"], *(record.get(k, v) for k, v in _DEFAULT_CELL.items()))
+
+
+def group_by_cell(records: list[dict]) -> dict[tuple, list[dict]]:
+    """Records by (policy, R, action_mode, attack), in first-seen order."""
+    groups: dict[tuple, list[dict]] = {}
+    for record in records:
+        groups.setdefault(_cell(record), []).append(record)
+    return groups
+
+
+def group_by_policy_and_r(records: list[dict]) -> dict[tuple, list[dict]]:
+    groups: dict[tuple, list[dict]] = {}
+    for record in records:
+        groups.setdefault((record["policy"], record["R"]), []).append(record)
+    return groups
+
+
+def add_statistics(entry: dict, name: str, values: list[float]) -> dict:
+    """``<name>_mean``, ``<name>_std`` (population) and ``<name>_sem`` of ``values``, NaNs skipped."""
+    x = torch.tensor(values, dtype=torch.float64)
+    x = x[torch.isfinite(x)]
+    n = x.numel()
+    entry[f"{name}_mean"] = float(x.mean()) if n else math.nan
+    entry[f"{name}_std"] = float(x.std(unbiased=False)) if n else math.nan
+    entry[f"{name}_sem"] = float(x.std() / math.sqrt(n)) if n > 1 else math.nan
+    return entry
+
+
+def summarise(rows: list[dict], ci: bool = False, reps: int = 2000) -> list[dict]:
+    """One entry per cell: ``policy, R, action_mode, attack, episodes, seeds`` and the statistics of
+    :data:`SUMMARY_METRICS` (NaNs skipped); ``ci=True`` adds ``<m>_ci_lo`` / ``<m>_ci_hi`` (the mean's
+    95% CI) for :data:`CI_METRICS` and ``nmac_events_iqm`` with ``nmac_events_iqm_lo`` / ``_hi``."""
+    out = []
+    for (policy, r, mode, attack), items in group_by_cell(rows).items():
+        seeds = {it.get("train_seed") for it in items}
+        entry = {"policy": policy, "R": r, "action_mode": mode, "attack": attack, "episodes": len(items),
+                 "seeds": len(seeds)}
+        for k in SUMMARY_METRICS:
+            add_statistics(entry, k, [it[k] for it in items])
+        if ci:
+            for k in CI_METRICS:
+                est = interval_estimates(score_matrix(items, k), reps=reps, iqm=k == "nmac_events")
+                entry[f"{k}_ci_lo"], entry[f"{k}_ci_hi"] = est["mean_lo"], est["mean_hi"]
+                if k == "nmac_events":
+                    entry.update(nmac_events_iqm=est["iqm"], nmac_events_iqm_lo=est["iqm_lo"],
+                                 nmac_events_iqm_hi=est["iqm_hi"])
+        out.append(entry)
+    return out
+
+
+def strongest_rows(rows: list[dict], order: list[str]) -> tuple[list[dict], list[dict]]:
+    """``(strongest.csv rows, the episode rows of each cell's strongest attack relabelled
+    attack="strongest")``, per (policy, train_seed, R, action_mode)."""
+    pick = strongest(rows, order)
+    chosen = [dict(r, attack="strongest", strongest_attack=r["attack"]) for r in rows
+              if pick[(r["policy"], r.get("train_seed"), float(r["R"]), r["action_mode"])] == r["attack"]]
+    table = []
+    for (policy, seed, r, mode), attack in pick.items():
+        items = [c for c in chosen if (c["policy"], c.get("train_seed"), float(c["R"]), c["action_mode"]) ==
+                 (policy, seed, r, mode)]
+        means = {k: sum(c[k] for c in items) / len(items) for k in ("nmac_events", "min_separation", "completed_flights")}
+        delays = [c["mean_delay"] for c in items if not math.isnan(c["mean_delay"])]
+        table.append({"policy": policy, "train_seed": seed, "R": r, "action_mode": mode, "strongest_attack": attack,
+                      **means, "mean_delay": sum(delays) / len(delays) if delays else math.nan,
+                      "episodes": len(items)})
+    return table, chosen
+
+
+def improvements(rows: list[dict], reference: str = "nominal", reps: int = 1000) -> list[dict]:
+    """P(policy has fewer NMAC events than ``reference``) with its 95% CI, per cell (same R, mode and
+    attack; episode ``e`` is the same traffic for both)."""
+    cells = group_by_cell(rows)
+    out = []
+    for (policy, r, mode, attack), items in cells.items():
+        ref = cells.get((reference, r, mode, attack))
+        if policy == reference or ref is None:
+            continue
+        x, y = score_matrix(items, "nmac_events"), score_matrix(ref, "nmac_events")
+        if x.shape[1] != y.shape[1]:
+            continue
+        out.append({"policy": policy, "reference": reference, "R": r, "action_mode": mode, "attack": attack,
+                    **probability_of_improvement(x, y, reps=reps)})
+    return out
+
+
+def markdown_table(summary: list[dict], metrics=TABLE_METRICS) -> str:
+    """Markdown table, one row per summary entry (policy, R, and action mode / attack when the
+    entries have them), each metric as mean ± std over episodes."""
+    extra = [k for k in _DEFAULT_CELL if any(k in s for s in summary)]
+    lines = ["| policy | R | " + "".join(f"{k} | " for k in extra) + " | ".join(metrics) + " |",
+             "|---|---|" + "---|" * (len(extra) + len(metrics))]
+    for s in summary:
+        cells = [f"{s[f'{m}_mean']:.2f} ± {s[f'{m}_std']:.2f}" for m in metrics]
+        lines.append(f"| {s['policy']} | {s['R']:.2f} | " + "".join(f"{s.get(k, '')} | " for k in extra)
+                     + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def write_csv(path: Path, rows: list[dict], fieldnames=None) -> None:
+    """``rows`` as CSV (columns: ``fieldnames``, default the keys of the first row)."""
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(fieldnames or rows[0].keys()), extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def read_episodes_csv(path: Path, **override) -> list[dict]:
+    """The rows of an ``episodes.csv`` written by ``evaluate`` (numbers as floats, an empty
+    ``train_seed`` as None), with the columns of ``override`` set."""
+    text = ("policy", "action_mode", "attack")
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    out = []
+    for row in rows:
+        parsed = {k: v if k in text else (None if v == "" else float(v)) for k, v in row.items()}
+        parsed["episode"] = int(parsed["episode"])
+        if isinstance(parsed.get("train_seed"), numbers.Real):
+            parsed["train_seed"] = int(parsed["train_seed"])
+        out.append({**parsed, **override})
+    return out
