@@ -1,13 +1,13 @@
 """Cost of the strongest-attack suite per (policy, R, action mode, attack) unit.
 
 Runs one shipped policy over the suite's default grid (``SUITE_GRID``, ``--episodes`` episodes per
-R, the paper scenario) as one batched rollout per attack of ``attacks=strongest``, exactly as
+R, default ``SUITE_EPISODES``, the paper scenario) as one batched rollout per attack of ``attacks=strongest``, exactly as
 ``torchrl-suas evaluate`` does, in this process with one thread. Prints, per attack, the seconds of
 that rollout and per unit (one R of it), then the projection for one training seed's five policies
 with both action modes on ``--workers`` processes. Last line: ``ratio=<projected minutes / 40>``
 (the suite's budget is 40 min per training seed; sampled actions cost what greedy ones do).
 
-Usage: ``python bench/suite_cost.py [--episodes 30] [--policy robust] [--workers 2]``.
+Usage: ``python bench/suite_cost.py [--episodes 16] [--policy robust] [--workers 2]``.
 """
 
 from __future__ import annotations
@@ -19,12 +19,12 @@ import torch
 
 from torchrl_suas.evaluation.suite import SUITES
 from torchrl_suas.recipes.config import parse_config
-from torchrl_suas.recipes.evaluate import SUITE_GRID, EvalConfig, evaluate_chunk, rollout_chunks
+from torchrl_suas.recipes.evaluate import SUITE_EPISODES, SUITE_GRID, EvalConfig, evaluate_chunk, rollout_chunks
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--episodes", type=int, default=30)
+    parser.add_argument("--episodes", type=int, default=SUITE_EPISODES)
     parser.add_argument("--policy", default="robust")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--policies", type=int, default=5, help="policies per training seed")

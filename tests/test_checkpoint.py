@@ -128,6 +128,17 @@ def test_mismatched_model_is_a_readable_error(tmp_path):
         load_state_dict_checked(ac16.operator, sd)
 
 
+def test_non_finite_weights_are_refused(tmp_path):
+    """A NaN checkpoint would evaluate and print a plausible table: refused, naming file and tensor."""
+    ac = small_model(hidden=16)
+    sd = {k: v.clone() for k, v in ac.operator.state_dict().items()}
+    first = next(k for k, v in sd.items() if v.is_floating_point())
+    sd[first][..., 0] = float("nan")
+    path = save_checkpoint(tmp_path / "nan.pt", {"model": sd}, metadata=ac.metadata())
+    with pytest.raises(CheckpointError, match=rf"nan\.pt: model tensor '{first}' holds non-finite values"):
+        load_state_dict_checked(ac.operator, load_checkpoint(path)["state"]["model"], path=path)
+
+
 def _draws(gen):
     return (torch.rand(3).tolist(), torch.randn(2, generator=gen).tolist(), random.random(),
             random.gauss(0, 1), np.random.rand(2).tolist(), np.random.normal())

@@ -108,6 +108,9 @@ def test_suite_parsing():
     ("action_modes=[greedy,banana]", "action_modes"),
     ("action_modes=[greedy,greedy]", "action_modes"),
     ("policies=[robust,robust]", "distinct \\(label, training seed\\)"),
+    ("labels=[a,a]", "distinct \\(label, training seed\\)"),
+    ("corruption_probs=[abc]", "corruption_probs"),
+    ("corruption_probs=[0.5,0.5]", "corruption_probs"),
 ])
 def test_suite_refusals(override, message, tmp_path, capsys):
     with pytest.raises(ConfigError, match=message):

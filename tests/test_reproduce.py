@@ -150,3 +150,26 @@ def test_results_of_several_runs_combine_across_seeds(tmp_path, capsys):
     main([str(tmp_path / "a.csv"), str(tmp_path / "b.csv")])
     out = capsys.readouterr().out
     assert "across 2 runs" in out and "| 0.50 | 2.00 ± " in out and "| 0.50 | 120 ± " in out
+
+
+def test_reproduce_strongest_suite_across_shipped_seeds(tmp_path):
+    """suite=strongest: every seed's sweep under the whole suite, greedy and sampled; one report
+    across the training seeds with bootstrap CIs and P(improvement)."""
+    import csv
+
+    cfg = parse_config(ReproduceConfig, ["preset=quick", "pretrained=true", "seeds=[0,1]", f"run_dir={tmp_path}",
+                                         "progress=false", "episodes=2", "corruption_probs=[0,1]", "variants=[neither]",
+                                         "suite=strongest", "env.horizon=40"])
+    run(cfg)
+    cells = list(csv.DictReader(open(tmp_path / "results_all.csv")))
+    strongest = [c for c in cells if c["attack"] == "strongest"]
+    assert {(c["policy"], c["action_mode"]) for c in strongest} == {
+        (p, m) for p in ("nominal", "robust", "neither") for m in ("greedy", "sampled")}
+    assert all(c["seeds"] == "2" and c["episodes"] == "4" for c in strongest)
+    table = list(csv.DictReader(open(tmp_path / "strongest.csv")))
+    assert {r["train_seed"] for r in table} == {"0", "1"}
+    report = (tmp_path / "report.md").read_text()
+    assert "Robustness across training seeds [0, 1]" in report
+    assert "P(robust has fewer NMAC events than the reference)" in report and "| strongest | sampled |" in report
+    with pytest.raises(Exception, match="suite"):
+        parse_config(ReproduceConfig, ["suite=banana"])

@@ -292,6 +292,22 @@ def test_gym_pendulum_linear_teacher_hand_numbers():
         assert d["corrupted"].shape == (4, 1) and d["corrupted"].all()
 
 
+def test_non_finite_teacher_is_an_error_not_a_silent_no_op():
+    """sign(NaN) would zero the attack while agents stay flagged corrupted: any policy would look robust."""
+    teacher = td_critic(2)
+    with torch.no_grad():
+        for p in teacher.parameters():
+            p.fill_(float("nan"))
+    with pytest.raises(FloatingPointError, match="first_order attack: the model's value is not finite"):
+        spoofed(teacher=teacher, prob=1.0).rollout(2, policy=fixed_policy)
+
+
+def test_teacher_that_writes_no_value_key_is_named():
+    teacher = td_critic(2)
+    with pytest.raises(KeyError, match="wrote no 'nope'"):
+        spoofed(teacher=teacher, value_key="nope", prob=1.0).rollout(2, policy=fixed_policy)
+
+
 def test_inference_mode_raises_clear_error():
     env = spoofed()
     with torch.inference_mode(), pytest.raises(RuntimeError, match="inference_mode"):

@@ -200,6 +200,10 @@ def load_state_dict_checked(
     problems += [f"shape mismatch {s}" for s in shapes]
     if problems:
         raise CheckpointError(f"{path}: {name} state_dict does not match the model:\n  " + "\n  ".join(problems))
+    bad = next((k for k, v in state_dict.items() if isinstance(v, torch.Tensor) and v.is_floating_point()
+                and not torch.isfinite(v).all()), None)
+    if bad is not None:
+        raise CheckpointError(f"{path}: {name} tensor {bad!r} holds non-finite values (NaN or inf)")
     module.load_state_dict(state_dict)
 
 

@@ -62,9 +62,11 @@ BASELINES = ("no_control", "random")
 ATTACK_TARGETS = ("teacher", "policy_critic", "policy_actor")
 ACTION_MODES = ("greedy", "sampled")
 PAPER_GRID = [round(0.05 * i, 2) for i in range(21)]  # Sec. IV-B: R = 0, 0.05, ..., 1
-#: The suite's default grid: one training seed's five policies under ``attacks=strongest`` and both
-#: action modes in about 40 min on the 2-core reference machine (README, Honest robustness).
-SUITE_GRID = [0.0, 0.15, 0.35, 0.5, 0.75, 0.95, 1.0]
+#: The grid and episodes per R of ``reproduce suite=strongest``: one training seed's five policies
+#: under the four attacks of ``attacks=strongest`` and both action modes in under 40 min on the 2-core
+#: reference machine (``bench/suite_cost.py``; the R values the robustness criteria name).
+SUITE_GRID = [0.0, 0.15, 0.35, 0.5, 0.95]
+SUITE_EPISODES = 16
 #: The leading columns of ``episodes.csv`` (every other metric of the env follows).
 EPISODE_COLUMNS = ("policy", "train_seed", "R", "action_mode", "attack", "episode", "nmac_events", "min_separation",
                    "nmac_time", "completed_flights", "mean_delay")
@@ -97,8 +99,9 @@ class EvalConfig(RecipeConfig):
             self.policies = [self.policy]
         check(len(self.policies) > 0, "policies", "a non-empty list", self.policies)
         check(self.episodes >= 1, "episodes", ">= 1", self.episodes)
-        check(len(self.corruption_probs) > 0 and all(0.0 <= float(r) <= 1.0 for r in self.corruption_probs),
-              "corruption_probs", "a non-empty list of values in [0, 1]", self.corruption_probs)
+        check(len(self.corruption_probs) > 0 and all(_is_prob(r) for r in self.corruption_probs)
+              and len({float(r) for r in self.corruption_probs}) == len(self.corruption_probs),
+              "corruption_probs", "a non-empty list of distinct values in [0, 1]", self.corruption_probs)
         check(self.attack_target in ATTACK_TARGETS, "attack_target", f"one of {ATTACK_TARGETS}", self.attack_target)
         check(self.max_batch >= 1, "max_batch", ">= 1", self.max_batch)
         check(self.workers >= 0, "workers", ">= 0 (0: automatic)", self.workers)
@@ -138,6 +141,13 @@ class EvalConfig(RecipeConfig):
 
     def suite(self) -> list[AttackSpec]:
         return parse_suite(self.attacks)
+
+
+def _is_prob(value) -> bool:
+    try:
+        return 0.0 <= float(value) <= 1.0
+    except (TypeError, ValueError):
+        return False
 
 
 def _is_shipped(name: str) -> bool:

@@ -26,7 +26,7 @@ from pathlib import Path
 from torchrl_suas.analysis.tables import read_episodes_csv, strongest_rows, summarise, write_csv
 from torchrl_suas.recipes.common import prepare_run
 from torchrl_suas.recipes.config import RecipeConfig, check, parse_config, to_yaml
-from torchrl_suas.recipes.evaluate import PAPER_GRID, SUITE_GRID, EvalConfig
+from torchrl_suas.recipes.evaluate import PAPER_GRID, SUITE_EPISODES, SUITE_GRID, EvalConfig
 from torchrl_suas.recipes.pipeline import VARIANTS, _overrides, evaluation_stage, training_stage
 
 PRESETS = {
@@ -45,7 +45,9 @@ SUITE_PROTOCOLS = {
 }
 #: Seconds per unit of work on the 2-core reference machine (README, Performance), for the ETA only:
 #: per agent-transition of phase 1 / phase 2, and per simulated second of an evaluation episode.
-COST_PER_UNIT = {"train": 1 / 3400, "robust": 1 / 2000, "episode_s": 0.28 / 1000}
+#: ``suite_<name>``: the evaluation's cost relative to the paper's protocol (``bench/suite_cost.py``).
+COST_PER_UNIT = {"train": 1 / 3400, "robust": 1 / 2000, "episode_s": 0.28 / 1000, "suite_paper": 1.0,
+                 "suite_strongest": 20.0}
 
 
 @dataclass
@@ -61,8 +63,8 @@ class ReproduceConfig(RecipeConfig):
     policies of the ``paper`` preset instead (any shipped training seeds; ``seeds`` defaults to [0]),
     then write the figures and report. suite: the evaluation protocol: ``paper`` (the first-order
     attack from the nominal teacher's critic, greedy actions) or ``strongest`` (``attacks=strongest``,
-    greedy and sampled actions, on ``SUITE_GRID`` unless ``corruption_probs`` is given; the paper's
-    protocol is its first column).
+    greedy and sampled actions, on ``SUITE_GRID`` with ``SUITE_EPISODES`` episodes per R unless
+    ``corruption_probs`` / ``episodes`` are given; the paper's protocol is its first entry).
     """
 
     preset: str = "quick"
@@ -99,8 +101,8 @@ class ReproduceConfig(RecipeConfig):
         """A field's value, or the preset's when the field is empty / zero (the suite's grid for
         ``corruption_probs`` with ``suite=strongest``)."""
         value = getattr(self, name)
-        if not value and name == "corruption_probs" and self.suite == "strongest":
-            return list(SUITE_GRID)
+        if not value and self.suite == "strongest" and name in ("corruption_probs", "episodes"):
+            return list(SUITE_GRID) if name == "corruption_probs" else SUITE_EPISODES
         return value if value else PRESETS[self.preset][name]
 
 
@@ -123,7 +125,7 @@ def stage_plan(cfg, seeds, given=(), policies: tuple[str, ...] = POLICIES) -> di
             plan[f"seed{seed}/nominal"] = budget * COST_PER_UNIT["train"]
         plan.update({f"seed{seed}/{name}": budget * COST_PER_UNIT["robust"] for name in phase2})
         plan[f"seed{seed}/eval"] = (len(evaluated) * cfg.resolved("episodes") * len(cfg.resolved("corruption_probs"))
-                                    * horizon * COST_PER_UNIT["episode_s"])
+                                    * horizon * COST_PER_UNIT["episode_s"] * COST_PER_UNIT[f"suite_{cfg.suite}"])
     return plan
 
 

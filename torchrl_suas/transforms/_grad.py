@@ -90,7 +90,11 @@ def read_value(out, value_key: NestedKey | None) -> torch.Tensor:
     if isinstance(out, TensorDictBase):
         if value_key is None:
             raise ValueError("a TensorDictModule critic needs a value_key")
-        return out.get(value_key)
+        value = out.get(value_key, None)
+        if value is None:
+            raise KeyError(f"the critic wrote no {value_key!r} (its out_keys: {list(out.keys(True, True))}); "
+                           "pass the key it writes as value_key=")
+        return value
     if not isinstance(out, torch.Tensor):
         raise TypeError(f"expected the critic to return a tensor or a tensordict, got {type(out).__name__}")
     return out
@@ -127,6 +131,11 @@ def objective_and_grad(
         (grad,) = torch.autograd.grad(out.sum(), leaf, allow_unused=True)
     if grad is None:
         grad = torch.zeros_like(obs)
+    # sign(NaN) = NaN and sign(0) = 0: a broken model would switch the attack off unseen
+    for what, t in (("value", out), ("input gradient", grad)):
+        if not torch.isfinite(t).all():
+            raise FloatingPointError(f"{who}: the model's {what} is not finite on {int((~torch.isfinite(t)).sum())} "
+                                     "entries (non-finite weights or inputs?)")
     return out.detach(), grad
 
 
