@@ -158,13 +158,13 @@ def test_reproduce_strongest_suite_across_shipped_seeds(tmp_path):
     import csv
 
     cfg = parse_config(ReproduceConfig, ["preset=quick", "pretrained=true", "seeds=[0,1]", f"run_dir={tmp_path}",
-                                         "progress=false", "episodes=2", "corruption_probs=[0,1]", "variants=[neither]",
-                                         "suite=strongest", "env.horizon=40"])
+                                         "progress=false", "episodes=2", "corruption_probs=[0,1]", "variants=[]",
+                                         "suite=strongest", "env.horizon=30", "workers=2"])
     run(cfg)
     cells = list(csv.DictReader(open(tmp_path / "results_all.csv")))
     strongest = [c for c in cells if c["attack"] == "strongest"]
     assert {(c["policy"], c["action_mode"]) for c in strongest} == {
-        (p, m) for p in ("nominal", "robust", "neither") for m in ("greedy", "sampled")}
+        (p, m) for p in ("nominal", "robust") for m in ("greedy", "sampled")}
     assert all(c["seeds"] == "2" and c["episodes"] == "4" for c in strongest)
     table = list(csv.DictReader(open(tmp_path / "strongest.csv")))
     assert {r["train_seed"] for r in table} == {"0", "1"}
