@@ -62,9 +62,9 @@ BASELINES = ("no_control", "random")
 ATTACK_TARGETS = ("teacher", "policy_critic", "policy_actor")
 ACTION_MODES = ("greedy", "sampled")
 PAPER_GRID = [round(0.05 * i, 2) for i in range(21)]  # Sec. IV-B: R = 0, 0.05, ..., 1
-#: The grid and episodes per R of ``reproduce suite=strongest``: one training seed's five policies
-#: under the four attacks of ``attacks=strongest`` and both action modes in under 40 min on the 2-core
-#: reference machine (``bench/suite_cost.py``; the R values the robustness criteria name).
+#: The grid and episodes per R of ``reproduce suite=strongest`` (the R values the robustness criteria
+#: name): one training seed's five policies under the four attacks of ``attacks=strongest`` and both
+#: action modes, estimated at about 36 min on the 2-core reference machine (``bench/suite_cost.py``).
 SUITE_GRID = [0.0, 0.15, 0.35, 0.5, 0.95]
 SUITE_EPISODES = 16
 #: The leading columns of ``episodes.csv`` (every other metric of the env follows).
