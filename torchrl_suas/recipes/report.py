@@ -204,7 +204,7 @@ def robustness_section(cells: list[dict], rows: list[dict], suite: list[str], se
                        reps: int = 2000) -> str:
     """The cross-seed robustness answer: NMAC IQM with 95% CIs under the paper's protocol and the
     strongest attack, greedy and sampled; efficiency next to it; P(improvement) of ``robust``
-    against ``nominal`` and ``neither``; which attack was strongest; greedy/sampled agreement."""
+    against ``nominal`` and ``neither``; how often greedy and sampled disagree; final entropies."""
     from torchrl_suas.analysis.tables import improvements
 
     attacks = [suite[0]] + (["strongest"] if len(suite) > 1 else [])
