@@ -137,7 +137,13 @@ class EvalConfig(RecipeConfig):
     def policy_cells(self) -> list[tuple[str, int | None]]:
         """``(label, training seed)`` of every policy."""
         labels = self.labels or [None] * len(self.policies)
-        return [(str(label or provenance(str(p))[0]), provenance(str(p))[1]) for p, label in zip(self.policies, labels)]
+        found = [provenance(str(p)) for p in self.policies]
+        return [(str(label or default), seed) for (default, seed), label in zip(found, labels)]
+
+    def cells(self) -> list[tuple[str, str]]:
+        """The (action mode, attack) cells of every trained policy; a baseline's single rollout
+        stands for all of them (it ignores its observation), so only its first cell is run."""
+        return [(m, a) for m in self.action_modes for a in self.attacks]
 
     def suite(self) -> list[AttackSpec]:
         return parse_suite(self.attacks)
@@ -245,7 +251,7 @@ def evaluate_chunk(cfg: EvalConfig, name: str, label: str, train_seed, mode: str
     probs = torch.tensor([r for r, _ in chunk])
     spec = next(s for s in cfg.suite() if s.label == attack)
     metrics = _run_batch(cfg, name, probs, seed=cfg.eval_seed + start, device=device, spec=spec, mode=mode)
-    cells = [(m, a) for m in cfg.action_modes for a in cfg.attacks] if name in BASELINES else [(mode, attack)]
+    cells = cfg.cells() if name in BASELINES else [(mode, attack)]
     return [{"policy": label, "train_seed": train_seed, "R": r, "action_mode": m, "attack": a, "episode": e,
              **{k: float(v[i]) for k, v in metrics.items()}}
             for m, a in cells for i, (r, e) in enumerate(chunk)]
@@ -255,8 +261,7 @@ def _tasks(cfg: EvalConfig) -> list[tuple]:
     """Every batched rollout of the sweep: (name, label, train_seed, mode, attack, start, chunk)."""
     tasks = []
     for name, (label, train_seed) in zip(cfg.policies, cfg.policy_cells()):
-        cells = [(cfg.action_modes[0], cfg.attacks[0])] if name in BASELINES else \
-            [(m, a) for m in cfg.action_modes for a in cfg.attacks]
+        cells = cfg.cells()[:1] if name in BASELINES else cfg.cells()
         tasks += [(str(name), label, train_seed, m, a, start, chunk)
                   for m, a in cells for start, chunk in rollout_chunks(cfg)]
     return tasks
