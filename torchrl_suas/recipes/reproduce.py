@@ -24,10 +24,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from torchrl_suas.analysis.tables import read_episodes_csv, strongest_rows, summarise, write_csv
+from torchrl_suas.evaluation.suite import SUITES
 from torchrl_suas.recipes.common import prepare_run
-from torchrl_suas.recipes.config import RecipeConfig, check, parse_config, to_yaml
-from torchrl_suas.recipes.evaluate import PAPER_GRID, SUITE_EPISODES, SUITE_GRID, EvalConfig
-from torchrl_suas.recipes.pipeline import VARIANTS, _overrides, evaluation_stage, training_stage
+from torchrl_suas.recipes.config import RecipeConfig, check, to_yaml
+from torchrl_suas.recipes.evaluate import PAPER_GRID, SUITE_EPISODES, SUITE_GRID
+from torchrl_suas.recipes.pipeline import VARIANTS, evaluation_stage, training_stage
 
 PRESETS = {
     # a smoke run: minutes on 2 cores; its numbers are not the paper's
@@ -236,7 +237,7 @@ def run(cfg: ReproduceConfig) -> dict:
             fractions.setdefault((s["policy"], s["R"], s["action_mode"], s["attack"]), []).append(
                 s.get("completed_fraction", math.nan))
     progress.close()
-    suite = parse_config(EvalConfig, _overrides(SUITE_PROTOCOLS[cfg.suite])).attacks
+    suite = list(SUITES[cfg.suite])  # the entries SUITE_PROTOCOLS[cfg.suite] resolves to
     table, chosen = strongest_rows(rows, suite)
     cells = summarise(rows + (chosen if len(suite) > 1 else []), ci=True)
     for s in cells:  # mean over the training seeds of each seed's fraction of its own no-control flights
