@@ -5,7 +5,8 @@
 (common operator), a policy head (3 logits, Categorical) and a value head into a TorchRL
 :class:`~torchrl.modules.ActorValueOperator`; the returned policy and critic contain the *same*
 encoder module, so ``ClipPPOLoss(actor_network=policy, critic_network=critic)`` trains one shared
-encoder.
+encoder. With ``shared_encoder=False`` (not the paper's design) the value head reads the
+observation through an encoder of its own.
 
 Keys (multi-agent group ``"agents"``, as in the TorchRL sota ``mappo_ippo`` recipe):
 
@@ -45,6 +46,7 @@ __all__ = [
     "LOG_PROB_KEY",
     "VALUE_KEY",
     "make_head",
+    "EncodedHead",
     "SUASActorCritic",
     "make_actor_critic",
 ]
@@ -69,6 +71,18 @@ def make_head(in_features: int, hidden: int, out_features: int, layers: int, neg
     return nn.Sequential(*modules)
 
 
+class EncodedHead(nn.Module):
+    """``head(encoder(observation, intruder_mask))``: a head with an encoder of its own."""
+
+    def __init__(self, encoder: SUASEncoder, head: nn.Module) -> None:
+        super().__init__()
+        self.encoder = encoder
+        self.head = head
+
+    def forward(self, observation: torch.Tensor, intruder_mask: torch.Tensor) -> torch.Tensor:
+        return self.head(self.encoder(observation, intruder_mask))
+
+
 @dataclass
 class SUASActorCritic:
     """What :func:`make_actor_critic` returns; unpacks as ``policy, critic, operator``.
@@ -79,6 +93,8 @@ class SUASActorCritic:
         operator: the :class:`~torchrl.modules.ActorValueOperator` holding both.
         encoder: the shared :class:`SUASEncoder` (same object inside ``policy`` and ``critic``).
         config, n_intruders, n_actions: the architecture, for :meth:`metadata`.
+        policy_head, value_head: the two output heads (``value_head`` holds the critic's own encoder
+            when ``config.shared_encoder`` is false).
     """
 
     policy: nn.Module
@@ -88,6 +104,13 @@ class SUASActorCritic:
     config: SUASActorCriticConfig
     n_intruders: int
     n_actions: int
+    policy_head: nn.Module | None = None
+    value_head: nn.Module | None = None
+
+    def parameter_groups(self) -> dict[str, list[nn.Parameter]]:
+        """Parameters by part: ``encoder`` (the shared one), ``policy_head``, ``value_head``."""
+        return {"encoder": list(self.encoder.parameters()), "policy_head": list(self.policy_head.parameters()),
+                "value_head": list(self.value_head.parameters())}
 
     def __iter__(self) -> Iterator[nn.Module]:
         return iter((self.policy, self.critic, self.operator))
@@ -195,7 +218,11 @@ def make_actor_critic(
         distribution_class=OneHotCategorical if isinstance(action_spec, OneHot) else CategoricalDist,
         return_log_prob=return_log_prob,
     )
-    value = ValueOperator(value_head, in_keys=[embedding_key], out_keys=[value_key])
+    if config.shared_encoder:
+        value = ValueOperator(value_head, in_keys=[embedding_key], out_keys=[value_key])
+    else:
+        value_head = EncodedHead(SUASEncoder(n_intruders, config), value_head)
+        value = ValueOperator(value_head, in_keys=[observation_key, intruder_mask_key], out_keys=[value_key])
     operator = ActorValueOperator(common, actor, value).to(device)
     return SUASActorCritic(
         policy=operator.get_policy_operator(),
@@ -205,4 +232,6 @@ def make_actor_critic(
         config=config,
         n_intruders=n_intruders,
         n_actions=n_actions,
+        policy_head=policy_head,
+        value_head=value_head,
     )

@@ -31,6 +31,9 @@ class SUASActorCriticConfig:
         negative_slope: LeakyReLU negative slope.
         policy_init_scale: the last policy layer's initial weights are multiplied by this, so the
             initial policy is close to uniform (common PPO practice).
+        shared_encoder: the paper's design (Section III-B): actor and critic share one encoder.
+            ``False`` gives the critic an encoder of its own (same architecture), so the value loss
+            no longer shapes the policy's features (*ours*, a training-dynamics factor).
         scales: fixed input normalisation (:class:`ObservationScales`).
     """
 
@@ -40,6 +43,7 @@ class SUASActorCriticConfig:
     head_layers: int = 1
     negative_slope: float = 0.01
     policy_init_scale: float = 0.01
+    shared_encoder: bool = True
     scales: ObservationScales = field(default_factory=ObservationScales)
 
     def __post_init__(self) -> None:
@@ -55,6 +59,8 @@ class SUASActorCriticConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or value < 0:
                 raise ValueError(f"SUASActorCriticConfig.{name} must be a number >= 0, got {value!r}")
+        if not isinstance(self.shared_encoder, bool):
+            raise ValueError(f"SUASActorCriticConfig.shared_encoder must be a bool, got {self.shared_encoder!r}")
         if not isinstance(self.scales, ObservationScales):
             raise ValueError(
                 f"SUASActorCriticConfig.scales must be an ObservationScales, got {type(self.scales).__name__}"

@@ -102,6 +102,17 @@ def to_dict(cfg) -> dict[str, Any]:
     return OmegaConf.to_container(OmegaConf.structured(cfg), resolve=True)
 
 
+def with_added_defaults(recorded: dict[str, Any], schema: type) -> dict[str, Any]:
+    """``recorded`` (a config dict written earlier) plus the default of every top-level field of
+    ``schema`` it lacks: a field added to a schema later, left at its default, computes what the
+    older code computed, so it does not invalidate older records and checkpoints."""
+    out = dict(recorded)
+    for f in dataclasses.fields(schema):
+        if f.name not in out and f.default is not dataclasses.MISSING:
+            out[f.name] = f.default
+    return out
+
+
 def save_resolved(cfg, run_dir: Path) -> Path:
     """Write the resolved config to ``<run_dir>/config.yaml`` (every output folder holds one)."""
     path = Path(run_dir) / "config.yaml"

@@ -65,7 +65,7 @@ def training_stage(name: str, recipe: str, folder: Path, settings: dict[str, Any
                 "agent_transitions_per_s": summary["agent_transitions_per_s"],
                 "command": "torchrl-suas " + recipe + " " + " ".join(overrides)}
 
-    return run_stage(name, folder, spec, go, log=log, progress=progress)
+    return run_stage(name, folder, spec, go, log=log, progress=progress, schema=schema)
 
 
 def _resume_or_start(folder: Path, schema, overrides, cfg, run, log):

@@ -17,6 +17,8 @@ import time
 from pathlib import Path
 from typing import Any, Callable
 
+from torchrl_suas.recipes.config import with_added_defaults
+
 MARKER = "stage.json"
 
 
@@ -35,8 +37,12 @@ def write_json_atomic(path: Path, payload: dict) -> None:
     os.replace(tmp, path)
 
 
-def completed(folder: Path, spec: dict) -> dict | None:
-    """The recorded result if ``folder`` holds a completed stage with this spec, else ``None``."""
+def completed(folder: Path, spec: dict, schema: type | None = None) -> dict | None:
+    """The recorded result if ``folder`` holds a completed stage with this spec, else ``None``.
+
+    With the stage's config ``schema``, a record written before a field existed matches when that
+    field is at its default (:func:`~torchrl_suas.recipes.config.with_added_defaults`).
+    """
     marker = Path(folder) / MARKER
     if not marker.is_file():
         return None
@@ -44,7 +50,14 @@ def completed(folder: Path, spec: dict) -> dict | None:
         record = json.loads(marker.read_text())
     except json.JSONDecodeError:
         return None
-    return record if record.get("hash") == spec_hash(spec) else None
+    if record.get("hash") == spec_hash(spec):
+        return record
+    recorded = record.get("spec")
+    if schema is not None and isinstance(recorded, dict):
+        filled = {k: v for k, v in with_added_defaults(recorded, schema).items() if k in recorded or k in spec}
+        if spec_hash(filled) == spec_hash(spec):
+            return record
+    return None
 
 
 class PipelineProgress:
@@ -88,10 +101,11 @@ class PipelineProgress:
 
 
 def run_stage(name: str, folder: Path, spec: dict, fn: Callable[[], dict], log=print,
-              progress: PipelineProgress | None = None) -> dict:
-    """Run ``fn`` unless ``folder`` already holds this stage with the same spec; returns its record."""
+              progress: PipelineProgress | None = None, schema: type | None = None) -> dict:
+    """Run ``fn`` unless ``folder`` already holds this stage with the same spec (see :func:`completed`
+    for ``schema``); returns its record."""
     folder = Path(folder)
-    record = completed(folder, spec)
+    record = completed(folder, spec, schema)
     if record is not None:
         log(f"[{name}] up to date (skipped; {record['wall_s']:.0f} s when it ran)")
         if progress is not None:

@@ -89,8 +89,9 @@ from torchrl_suas.recipes.checkpoint import (
     set_rng_state,
 )
 from torchrl_suas.recipes.common import make_logger, prepare_run
-from torchrl_suas.recipes.config import ConfigError, RecipeConfig, check, to_dict
+from torchrl_suas.recipes.config import ConfigError, RecipeConfig, check, to_dict, with_added_defaults
 from torchrl_suas.recipes.policies import MODEL_STATE_KEY, checkpoint_metadata, model_from_metadata
+from torchrl_suas.training import ENTROPY_SCHEDULES, entropy_coeff_at, policy_statistics, term_gradient_norms
 
 __all__ = [
     "ADVANTAGE_KEY",
@@ -157,6 +158,10 @@ class TrainConfig(RecipeConfig):
         entropy_coeff c_H 0.1, loss_critic_type "l2" (the squared error of eq:robust_value_loss);
         minibatch_size: agent rows per gradient step (*ours*); max_grad_norm: gradient-norm clipping
             of the whole update (*ours*).
+        entropy_schedule: ``constant`` (the paper) or ``linear`` (c_H annealed to 0 over the budget,
+            :mod:`torchrl_suas.training.schedules`).
+        normalize_advantage: standardise the advantages of the active aircraft of each batch (*ours*,
+            common PPO practice; the paper does not say).
         value_norm: the critic predicts standardised returns (running mean/std of the GAE value
             targets, torchrl ``PopArtValueNorm`` with per-iteration decay ``value_norm_decay``) and
             is denormalised for GAE (*ours*, as in MAPPO). Without it the squared-error value loss
@@ -185,6 +190,8 @@ class TrainConfig(RecipeConfig):
     entropy_coeff: float = 0.1
     loss_critic_type: str = "l2"
     max_grad_norm: float = 1.0
+    entropy_schedule: str = "constant"
+    normalize_advantage: bool = True
     value_norm: bool = True
     value_norm_decay: float = 0.9
     model: dict = field(default_factory=dict)
@@ -206,6 +213,8 @@ class TrainConfig(RecipeConfig):
         check(self.entropy_coeff >= 0, "entropy_coeff", ">= 0", self.entropy_coeff)
         check(self.max_grad_norm > 0, "max_grad_norm", "> 0", self.max_grad_norm)
         check(0 <= self.value_norm_decay < 1, "value_norm_decay", "in [0, 1)", self.value_norm_decay)
+        check(self.entropy_schedule in ENTROPY_SCHEDULES, "entropy_schedule", f"one of {', '.join(ENTROPY_SCHEDULES)}",
+              self.entropy_schedule)
         check(self.loss_critic_type in ("l2", "l1", "smooth_l1"), "loss_critic_type", "one of l2, l1, smooth_l1",
               self.loss_critic_type)
         horizon = self.scenario().horizon
@@ -424,19 +433,23 @@ def normalize_advantage(rows: TensorDictBase, key=ADVANTAGE_KEY, eps: float = 1e
 
 
 def prepare_batch(data: TensorDictBase, critic, gae: GAE, mask_key=MASK_KEY,
-                  value_norm: ValueNorm | None = None) -> TensorDict:
-    """GAE on the collector batch, then the active agent rows with normalised advantages."""
+                  value_norm: ValueNorm | None = None, normalize: bool = True) -> TensorDict:
+    """GAE on the collector batch, then the active agent rows (advantages standardised if ``normalize``)."""
     compute_advantages(data, critic, gae, mask_key, value_norm)
     rows = active_rows(data, mask_key)
-    normalize_advantage(rows)
+    if normalize:
+        normalize_advantage(rows)
     return rows
 
 
-def ppo_update(cfg: TrainConfig, rows: TensorDictBase, loss: ClipPPOLoss, optimizer: torch.optim.Optimizer) -> dict:
+def ppo_update(cfg: TrainConfig, rows: TensorDictBase, loss: ClipPPOLoss, optimizer: torch.optim.Optimizer,
+               groups: dict | None = None) -> dict:
     """``cfg.epochs`` passes over ``rows`` in minibatches (replay buffer, sampling without replacement).
 
     Each step minimises the sum of the loss's ``loss_*`` entries, with gradient-norm clipping.
-    Returns the mean of every loss output and of ``grad_norm`` over the steps.
+    Returns the mean of every loss output and of ``grad_norm`` over the steps and, with parameter
+    ``groups``, the per-term gradient norms of the first minibatch (``grad/<term>/<group>``,
+    :func:`~torchrl_suas.training.term_gradient_norms`).
     """
     n = rows.numel()
     if n == 0:
@@ -447,9 +460,12 @@ def ppo_update(cfg: TrainConfig, rows: TensorDictBase, loss: ClipPPOLoss, optimi
     params = [p for group in optimizer.param_groups for p in group["params"]]
     sums: dict[str, float] = {}
     steps = 0
+    term_norms: dict[str, float] = {}
     for _ in range(cfg.epochs):
         for batch in rb:
             out = loss(batch)
+            if groups and steps == 0:
+                term_norms = term_gradient_norms(out, groups)
             total = sum(v for k, v in out.items() if k.startswith("loss_"))
             optimizer.zero_grad(set_to_none=True)
             total.backward()
@@ -461,7 +477,7 @@ def ppo_update(cfg: TrainConfig, rows: TensorDictBase, loss: ClipPPOLoss, optimi
             values["grad_norm"] = grad_norm.detach()
             for k, v in values.items():
                 sums[k] = sums.get(k, 0.0) + float(v)
-    return {k: v / steps for k, v in sums.items()} | {"gradient_steps": steps}
+    return {k: v / steps for k, v in sums.items()} | {"gradient_steps": steps} | term_norms
 
 
 @torch.no_grad()
@@ -564,6 +580,7 @@ def _hook_name(hook: TrainHook, i: int) -> str:
 
 
 def _check_resume_config(found: dict, cfg: TrainConfig, path: Path) -> None:
+    found = with_added_defaults(found, type(cfg))
     current = to_dict(cfg)
     problems = []
     for key in sorted(set(found) | set(current)):
@@ -727,8 +744,13 @@ def train(
             for hook in hooks:
                 hook.on_batch(ctx, data)
             stats = batch_stats(data)
-            rows = prepare_batch(data, ac.critic, gae, value_norm=value_norm)
-            losses = ppo_update(cfg, rows, loss, optimizer)
+            decisiveness = policy_statistics(data)
+            rows = prepare_batch(data, ac.critic, gae, value_norm=value_norm, normalize=cfg.normalize_advantage)
+            entropy_coeff = entropy_coeff_at(cfg.entropy_schedule, cfg.entropy_coeff, state.agent_transitions,
+                                             cfg.total_agent_transitions)
+            if isinstance(getattr(loss, "entropy_coeff", None), torch.Tensor):
+                loss.entropy_coeff.fill_(entropy_coeff)
+            losses = ppo_update(cfg, rows, loss, optimizer, groups=ac.parameter_groups())
             collector.update_policy_weights_()
             t2 = time.perf_counter()
 
@@ -751,7 +773,9 @@ def train(
                 "time/agent_transitions_per_s": stats["agent_transitions"] / max(t2 - t0, 1e-9),
                 "time/wall_s": state.wall_time,
             }
-            metrics.update({f"loss/{k}": v for k, v in losses.items()})
+            metrics["loss/entropy_coeff"] = entropy_coeff
+            metrics.update({(k if k.startswith("grad/") else f"loss/{k}"): v for k, v in losses.items()})
+            metrics.update(decisiveness)
             metrics.update({k: v for k, v in stats.items() if k.startswith("episode/")})
             ctx.metrics = metrics
             for hook in hooks:
