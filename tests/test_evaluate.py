@@ -180,3 +180,37 @@ def test_sampled_actions_are_reproducible_by_seed(tmp_path):
     assert episodes("workers=1") == serial == episodes("workers=2")
     assert episodes("workers=1", "eval_seed=7") != serial
     assert episodes("workers=1", "action_modes=[greedy]") != serial
+
+
+def test_progress_moves_during_a_rollout():
+    from torchrl_suas.recipes.evaluate import PROGRESS_STEPS, evaluate_chunk
+
+    cfg = parse_config(EvalConfig, ["policy=nominal", "env.horizon=50", "corruption_probs=[0]", "episodes=3"])
+    calls = []
+    evaluate_chunk(cfg, "nominal", "nominal", 0, "greedy", cfg.attacks[0], 0, [(0.0, e) for e in range(3)], "cpu",
+                   on_steps=calls.append)
+    assert len(calls) == math.ceil(50 / PROGRESS_STEPS) and sum(calls) == 3 * 50
+
+
+def test_sigint_keeps_the_finished_rollouts(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    run_dir = tmp_path / "ev"
+    proc = subprocess.Popen([sys.executable, "-m", "torchrl_suas.cli", "evaluate", f"run_dir={run_dir}",
+                             "policies=[nominal,no_control]", "corruption_probs=[0,0.5,1]", "episodes=2",
+                             "max_batch=1", "env.horizon=150", "workers=2", "threads=1", "plot=false", "progress=false"],
+                            stderr=subprocess.PIPE, text=True)
+    partial = run_dir / "episodes.partial.jsonl"
+    deadline = time.time() + 240
+    while time.time() < deadline and not (partial.is_file() and partial.read_text().count("\n") >= 2):
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "interrupted; kept the" in err and "of 12 rollouts" in err
+    rows = list(csv.DictReader(open(run_dir / "episodes.csv")))
+    assert 2 <= len(rows) < 12  # the finished rollouts (one episode each), not the whole sweep
+    assert not partial.exists()

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 import shutil
+from pathlib import Path
 
 import pytest
 import torch
@@ -123,11 +125,46 @@ def test_resume_is_bit_identical(tmp_path):
     # a "killed" run resumed from the full run's periodic checkpoint (run folder = its own)
     shutil.copytree(tmp_path / "full", tmp_path / "killed")
     (tmp_path / "killed/checkpoints/final.pt").unlink()
+    shutil.copy(tmp_path / "killed/checkpoints/iter_000002.pt", tmp_path / "killed/checkpoints/latest.pt")
     killed = run(tiny_cfg(tmp_path, "killed", "max_iterations=4", "checkpoint_every=2",
                           f"resume={tmp_path / 'killed/checkpoints/iter_000002.pt'}"))
     assert_state_equal(model_state(killed["checkpoint"])["model"], a["model"])
     rows = (tmp_path / "killed/logs/train/scalars/train/iteration.csv").read_text().splitlines()
     assert [float(r.split(",")[1]) for r in rows] == [1, 2, 3, 4]  # no duplicated rows after resume
+
+
+def test_resuming_an_earlier_checkpoint_forks_instead_of_rewriting_history(tmp_path):
+    full = train(tiny_cfg(tmp_path, "full", "max_iterations=4", "checkpoint_every=2"))
+    before = {p: p.read_bytes() for p in (tmp_path / "full").rglob("*") if p.is_file() and p.name != ".owner"}
+    early = tmp_path / "full/checkpoints/iter_000002.pt"
+    with pytest.raises(ConfigError, match="iteration 2 .* latest checkpoint is iteration 4.*fork=true"):
+        run(tiny_cfg(tmp_path, "full", "max_iterations=4", f"resume={early}"))
+    forked = run(parse_config(TrainConfig, [*TINY, "max_iterations=4", "checkpoint_every=2", f"resume={early}",
+                                            "fork=true"]))
+    fork_dir = tmp_path / "full-fork-it2"
+    assert forked["run_dir"] == str(fork_dir)
+    record = json.loads((fork_dir / "fork.json").read_text())
+    assert record["parent_checkpoint"] == str(early) and record["iteration"] == 2
+    rows = (fork_dir / "logs/train/scalars/train/iteration.csv").read_text().splitlines()
+    assert [float(r.split(",")[1]) for r in rows] == [1, 2, 3, 4]  # the parent's history up to 2, then its own
+    assert_state_equal(model_state(forked["checkpoint"])["model"], model_state(full["checkpoint"])["model"])
+    after = {p: p.read_bytes() for p in (tmp_path / "full").rglob("*") if p.is_file() and p.name != ".owner"}
+    assert after == before  # the parent run is untouched
+
+
+def test_a_fresh_run_in_a_folder_holding_a_run_is_refused_or_moved_aside(smoke_run, tmp_path):
+    cfg, out = smoke_run
+    with pytest.raises(ConfigError, match="run_dir: .* already holds a run"):
+        run(parse_config(TrainConfig, [*TINY, f"run_dir={cfg.run_dir}", "max_iterations=1"]))
+    target = tmp_path / "again"
+    first = run(tiny_cfg(tmp_path, "again", "max_iterations=1"))
+    marker = target / "checkpoints" / "final.pt"
+    content = marker.read_bytes()
+    with pytest.warns(UserWarning, match="moved the previous content"):
+        run(tiny_cfg(tmp_path, "again", "max_iterations=2", "overwrite=true"))
+    moved = [p for p in tmp_path.iterdir() if p.name.startswith("again.old-")]
+    assert len(moved) == 1 and (moved[0] / "checkpoints" / "final.pt").read_bytes() == content
+    assert first["iteration"] == 1 and load_checkpoint(marker)["state"]["counters"]["iteration"] == 2
 
 
 def test_corrupt_or_mismatched_checkpoint_is_checkpoint_error(smoke_run, tmp_path):

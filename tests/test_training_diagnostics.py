@@ -13,7 +13,7 @@ from tensordict import TensorDict
 from torchrl_suas.recipes.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from torchrl_suas.recipes.config import ConfigError, parse_config, with_added_defaults
 from torchrl_suas.recipes.stages import MARKER, completed, spec_hash
-from torchrl_suas.recipes.train import TrainConfig, make_env, make_loss, make_model, run
+from torchrl_suas.recipes.train import TrainConfig, make_env, make_loss, make_model, make_optimizer, ppo_update, run
 from torchrl_suas.training import entropy_coeff_at, policy_statistics, term_gradient_norms
 
 TINY = ["num_envs=2", "rollout_steps=20", "env.horizon=40", "env.n_slots=8", "env.min_headway=2",
@@ -61,9 +61,9 @@ def test_term_gradient_norms_by_hand():
     assert torch.equal(w.grad, torch.tensor([2.0, -4.0]))
 
 
-@pytest.mark.parametrize("shared", [True, False])
-def test_gradient_routes_of_the_shared_and_separate_encoder(shared):
-    cfg = parse_config(TrainConfig, [*TINY, f"model.shared_encoder={str(shared).lower()}"])
+def _model_and_rows(*overrides):
+    """A tiny model, its loss and PPO rows (active aircraft) of a 30-step rollout."""
+    cfg = parse_config(TrainConfig, [*TINY, *overrides])
     env = make_env(cfg)
     ac = make_model(cfg, env)
     loss = make_loss(cfg, ac)
@@ -75,6 +75,12 @@ def test_gradient_routes_of_the_shared_and_separate_encoder(shared):
     batch = TensorDict({"agents": rows}, batch_size=rows.batch_size)
     batch.set(("agents", "advantage"), torch.randn(rows.shape[0], 1, generator=torch.Generator().manual_seed(0)))
     batch.set(("agents", "value_target"), torch.zeros(rows.shape[0], 1))
+    return cfg, ac, loss, batch
+
+
+@pytest.mark.parametrize("shared", [True, False])
+def test_gradient_routes_of_the_shared_and_separate_encoder(shared):
+    cfg, ac, loss, batch = _model_and_rows(f"model.shared_encoder={str(shared).lower()}")
     out = term_gradient_norms(loss(batch), ac.parameter_groups())
     assert out["grad/loss_objective/value_head"] == 0.0 and out["grad/loss_critic/policy_head"] == 0.0
     assert out["grad/loss_objective/encoder"] > 0 and out["grad/loss_critic/value_head"] > 0
@@ -154,3 +160,13 @@ def test_stage_records_written_before_a_field_existed(tmp_path):
 def test_bad_factor_values_name_the_key(override, key):
     with pytest.raises(ConfigError, match=key):
         parse_config(TrainConfig, [*TINY, override])
+
+
+def test_a_non_finite_loss_stops_training_before_the_step():
+    cfg, ac, loss, batch = _model_and_rows()
+    batch.set(("agents", "value_target"), torch.full_like(batch.get(("agents", "value_target")), float("nan")))
+    optimizer = make_optimizer(cfg, loss)
+    before = {k: v.clone() for k, v in ac.operator.state_dict().items()}
+    with pytest.raises(FloatingPointError, match="loss_critic"):
+        ppo_update(cfg, batch, loss, optimizer)
+    assert all(torch.equal(before[k], v) for k, v in ac.operator.state_dict().items())

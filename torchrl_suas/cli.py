@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import sys
 
-from torchrl_suas.recipes.config import ConfigError, parse_config, to_yaml
+from torchrl_suas.recipes.checkpoint import CheckpointError
+from torchrl_suas.recipes.config import ConfigError, one_line, parse_config, to_yaml
 from torchrl_suas.recipes.registry import RECIPES
 
 
@@ -30,14 +31,21 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     schema, run = RECIPES[name].load()
     if any(o in ("-h", "--help") for o in overrides):
-        print(f"# torchrl-suas {name}: {RECIPES[name].summary}\n{to_yaml(schema())}")
+        print(f"# torchrl-suas {name}: {RECIPES[name].summary}\n{to_yaml(schema)}")
         return 0
     try:
         cfg = parse_config(schema, overrides)
-    except ConfigError as err:
-        print(f"torchrl-suas {name}: config error: {err}", file=sys.stderr)
+    except (ConfigError, CheckpointError) as err:
+        print(f"torchrl-suas {name}: config error: {one_line(err)}", file=sys.stderr)
         return 2
-    run(cfg)
+    try:
+        run(cfg)
+    except (ConfigError, CheckpointError) as err:  # found when the run checks its folder or checkpoints
+        print(f"torchrl-suas {name}: {one_line(err)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:  # the recipe has said what it kept
+        print(f"torchrl-suas {name}: interrupted", file=sys.stderr)
+        return 130
     return 0
 
 

@@ -68,6 +68,10 @@ class ScenarioConfig:
     def __post_init__(self):
         for f in fields(self):
             value = getattr(self, f.name)
+            numeric = isinstance(f.default, (int, float)) and not isinstance(f.default, bool)
+            if numeric and not (isinstance(value, tuple) and f.name == "arrival_rate") \
+                    and (isinstance(value, bool) or not isinstance(value, (int, float))):
+                raise ValueError(f"ScenarioConfig.{f.name}: must be a number, got {value!r}")
             if isinstance(value, float) and not math.isfinite(value):
                 raise ValueError(f"ScenarioConfig.{f.name}: must be finite, got {value!r}")
         _require(isinstance(self.network, RouteNetwork), "network", "a RouteNetwork", self.network)
@@ -112,6 +116,10 @@ class ScenarioConfig:
                  f"in [nmac_radius = {self.nmac_radius} m, {MAX_DETECTION_RADIUS:.0f} m]", self.detection_radius)
         for name in ("alpha", "beta", "c_nmac", "lambda_u"):
             _require(getattr(self, name) >= 0, name, ">= 0", getattr(self, name))
+        reach = self.dt * (self.speed_max + math.hypot(self.wind_east, self.wind_north) + self.wind_random_max)
+        _require(reach <= self.nmac_radius, "dt",
+                 f"<= nmac_radius / (speed_max + wind) = {self.nmac_radius / (reach / self.dt):.3g} s (one step must "
+                 "not carry an aircraft across the NMAC disc unseen)", self.dt)
 
     @property
     def arrival_rates(self) -> tuple[float, ...]:

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from torchrl_suas.recipes import report
-from torchrl_suas.recipes.common import prepare_run
+from torchrl_suas.recipes.common import finish_run, prepare_run
 from torchrl_suas.recipes.reproduce import ReproduceConfig, run_seed, stage_plan
 from torchrl_suas.recipes.stages import PipelineProgress
 from torchrl_suas.recipes.train import resolve_checkpoint
@@ -38,7 +38,14 @@ class AblateConfig(ReproduceConfig):
 def run(cfg: AblateConfig) -> dict:
     if not cfg.run_dir:
         cfg.run_dir = str(Path("outputs") / f"ablate-{cfg.preset}")
-    root = prepare_run(cfg, "ablate")
+    root = prepare_run(cfg, "ablate", continues=True)
+    try:
+        return _ablate(cfg, root)
+    finally:
+        finish_run(root, "ablate")
+
+
+def _ablate(cfg: AblateConfig, root: Path) -> dict:
     full = str(resolve_checkpoint(cfg.full)) if cfg.full else ""
     seed = int(cfg.resolved("seeds")[0])
     given = {"nominal": str(resolve_checkpoint(cfg.teacher)), **({"robust": full} if full else {})}

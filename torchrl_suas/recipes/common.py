@@ -2,23 +2,30 @@
 
 from __future__ import annotations
 
-import datetime as _dt
 from pathlib import Path
 
 import torch
 
 from torchrl_suas.recipes.config import LoggerConfig, RecipeConfig, save_resolved
+from torchrl_suas.recipes.run_folder import claim_run_dir, release_run_dir
 
 
-def prepare_run(cfg: RecipeConfig, recipe: str) -> Path:
-    """Create the run folder, write the resolved config, set torch threads and the global seed."""
-    run_dir = Path(cfg.run_dir) if cfg.run_dir else Path("outputs") / recipe / _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
-    run_dir.mkdir(parents=True, exist_ok=True)
+def prepare_run(cfg: RecipeConfig, recipe: str, continues: bool = False) -> Path:
+    """Claim the run folder (:mod:`~torchrl_suas.recipes.run_folder`: created, or refused if it
+    holds another run, unless the run ``continues`` it or ``cfg.overwrite``), write the resolved
+    config, set torch threads and the global seed."""
+    run_dir = claim_run_dir(cfg.run_dir, recipe, continues=continues, overwrite=cfg.overwrite)
     save_resolved(cfg, run_dir)
     if cfg.threads:
         torch.set_num_threads(cfg.threads)
     torch.manual_seed(cfg.seed)
     return run_dir
+
+
+def finish_run(run_dir: Path, recipe: str) -> None:
+    """Release the run folder and say where the run's outputs are."""
+    release_run_dir(run_dir)
+    print(f"{recipe}: run folder {run_dir}")
 
 
 def make_logger(cfg: LoggerConfig, run_dir: Path, exp_name: str):

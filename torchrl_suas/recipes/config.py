@@ -43,7 +43,8 @@ class LoggerConfig:
 class RecipeConfig:
     """Fields every recipe has."""
 
-    run_dir: str = ""  # empty: outputs/<recipe>/<timestamp>
+    run_dir: str = ""  # empty: outputs/<recipe>/<timestamp>; an existing one holding a run is refused
+    overwrite: bool = False  # run_dir holding a run: move its content aside (never deleted) and start afresh
     seed: int = 0
     device: str = "cpu"
     threads: int = 0  # torch intra-op threads; 0 keeps torch's default
@@ -53,10 +54,28 @@ class RecipeConfig:
 
     def __post_init__(self):
         check(self.threads >= 0, "threads", ">= 0", self.threads)
+        _check_device(self.device)
+        check(self.seed >= 0, "seed", "an int >= 0 (numpy's SeedSequence seeds every episode from it)", self.seed)
         scenario(self)  # validates env.*
 
     def scenario(self) -> ScenarioConfig:
         return scenario(self)
+
+
+def one_line(err: Exception) -> str:
+    """An error's message on one line (a multi-line list of problems joined with ``; ``)."""
+    lines = [line.strip() for line in str(err).splitlines() if line.strip()]
+    return " ".join(lines[:1]) + ("" if len(lines) < 2 else " " + "; ".join(lines[1:]))
+
+
+def _check_device(device: str) -> None:
+    import torch
+
+    try:
+        kind = torch.device(device).type
+    except (RuntimeError, TypeError, ValueError):
+        raise ConfigError(f"device: must be a torch device such as cpu or cuda, got {device!r}") from None
+    check(kind != "cuda" or torch.cuda.is_available(), "device", "cpu on this machine (CUDA is not available)", device)
 
 
 def check(cond: bool, key: str, allowed: str, value) -> None:
@@ -95,6 +114,7 @@ def parse_config(schema: type, overrides: list[str] | tuple[str, ...] = ()):
 
 
 def to_yaml(cfg) -> str:
+    """YAML of a config instance, or of a schema class's defaults (not validated: ``--help``)."""
     return OmegaConf.to_yaml(OmegaConf.structured(cfg))
 
 

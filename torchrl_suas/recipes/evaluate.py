@@ -40,9 +40,11 @@ import json
 import math
 import os
 import re
+import signal
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import torch
 from torchrl.envs import TransformedEnv
@@ -55,7 +57,7 @@ from torchrl_suas.envs import AirspaceEnv, NoControlPolicy, RandomPolicy
 from torchrl_suas.envs.metrics import METRIC_NAMES
 from torchrl_suas.evaluation.suite import AttackSpec, legacy_entry, parse_suite
 from torchrl_suas.models.compact import ActiveAgentsPolicy
-from torchrl_suas.recipes.common import prepare_run
+from torchrl_suas.recipes.common import finish_run, prepare_run
 from torchrl_suas.recipes.config import ConfigError, RecipeConfig, check
 
 BASELINES = ("no_control", "random")
@@ -129,6 +131,13 @@ class EvalConfig(RecipeConfig):
         uses_teacher = any(s.target == "teacher" for s in self.suite())
         check(not (uses_teacher and any(float(r) > 0 for r in self.corruption_probs)) or bool(self.teacher), "teacher",
               "set (e.g. teacher=nominal) for the teacher attacks at R > 0", self.teacher)
+        from torchrl_suas.recipes.policies import check_loadable
+
+        for p in self.policies:
+            if p not in BASELINES:
+                check_loadable(_checkpoint_path(str(p)), self.scenario(), "policies")
+        if self.teacher and uses_teacher:
+            check_loadable(_checkpoint_path(self.teacher), self.scenario(), "teacher")
         cells = self.policy_cells()
         duplicate = next((c for c in cells if cells.count(c) > 1), None)
         check(duplicate is None, "policies", "distinct (label, training seed) pairs: a duplicate would count one "
@@ -218,8 +227,9 @@ def _attack_transform(cfg: EvalConfig, spec: AttackSpec, model, env: AirspaceEnv
 
 
 def _run_batch(cfg: EvalConfig, name: str, probs: torch.Tensor, seed: int, device, spec: AttackSpec,
-               mode: str) -> dict[str, torch.Tensor]:
-    """One batched rollout of whole episodes; returns the final episode metrics ``[B]`` per name."""
+               mode: str, on_steps: Callable[[int], None] | None = None) -> dict[str, torch.Tensor]:
+    """One batched rollout of whole episodes; returns the final episode metrics ``[B]`` per name.
+    ``on_steps(k)`` is called every ``PROGRESS_STEPS`` steps with the episode-steps done since."""
     base = AirspaceEnv(cfg.scenario(), batch_size=[len(probs)], device=device, seed=seed)
     policy, model = load_policy(name, base, seed)
     transform = _attack_transform(cfg, spec, model, base, probs.to(device), seed) if model is not None else None
@@ -229,10 +239,14 @@ def _run_batch(cfg: EvalConfig, name: str, probs: torch.Tensor, seed: int, devic
     with torch.no_grad(), set_exploration_type(exploration), torch.random.fork_rng(devices=devices):
         torch.manual_seed(seed)
         td = env.reset()
-        for _ in range(base.config.horizon):
+        reported = 0
+        for t in range(1, base.config.horizon + 1):
             td = env.step(policy(td))
             metrics = td.get(("next", "episode"))
             td = step_mdp(td, exclude_action=False)
+            if on_steps is not None and (t % PROGRESS_STEPS == 0 or t == base.config.horizon):
+                on_steps(len(probs) * (t - reported))
+                reported = t
     return {k: metrics.get(k).cpu() for k in METRIC_NAMES}
 
 
@@ -244,13 +258,14 @@ def rollout_chunks(cfg: EvalConfig) -> list[tuple[int, list[tuple[float, int]]]]
 
 
 def evaluate_chunk(cfg: EvalConfig, name: str, label: str, train_seed, mode: str, attack: str, start: int,
-                   chunk: list, device) -> list[dict]:
+                   chunk: list, device, on_steps: Callable[[int], None] | None = None) -> list[dict]:
     """Per-episode rows of one batched rollout (seed ``eval_seed + start``) of policy ``name``
     under suite entry ``attack`` with actions ``mode``. A baseline's rows stand for every entry
     and mode (it ignores its observation)."""
     probs = torch.tensor([r for r, _ in chunk])
     spec = next(s for s in cfg.suite() if s.label == attack)
-    metrics = _run_batch(cfg, name, probs, seed=cfg.eval_seed + start, device=device, spec=spec, mode=mode)
+    metrics = _run_batch(cfg, name, probs, seed=cfg.eval_seed + start, device=device, spec=spec, mode=mode,
+                         on_steps=on_steps)
     cells = cfg.cells() if name in BASELINES else [(mode, attack)]
     return [{"policy": label, "train_seed": train_seed, "R": r, "action_mode": m, "attack": a, "episode": e,
              **{k: float(v[i]) for k, v in metrics.items()}}
@@ -274,35 +289,81 @@ def _workers(cfg: EvalConfig, tasks: int) -> int:
     return max(1, min(cfg.workers or os.cpu_count() or 1, tasks))
 
 
+#: Steps between two progress updates inside a batched rollout.
+PROGRESS_STEPS = 20
+#: Episode-steps done by the rollouts of a worker process (shared with the parent's progress bar).
+_STEPS_DONE = None
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGINT during the sweep: ``rows`` holds the rollouts that had finished (``done`` of ``total``)."""
+
+    def __init__(self, rows: list[dict], done: int, total: int):
+        super().__init__(f"interrupted after {done} of {total} rollouts")
+        self.rows, self.done, self.total = rows, done, total
+
+
+def _init_worker(counter) -> None:
+    global _STEPS_DONE
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C goes to the parent, which stops the pool
+    _STEPS_DONE = counter
+
+
+def _count_steps(k: int) -> None:
+    with _STEPS_DONE.get_lock():
+        _STEPS_DONE.value += k
+
+
 def _evaluate_in_worker(cfg: EvalConfig, threads: int, *task) -> list[dict]:
     torch.set_num_threads(threads)
-    return evaluate_chunk(cfg, *task, device=torch.device(cfg.device))
+    return evaluate_chunk(cfg, *task, device=torch.device(cfg.device), on_steps=_count_steps)
 
 
-def _evaluate_all(cfg: EvalConfig, tasks: list[tuple], bar) -> list[dict]:
+def _evaluate_all(cfg: EvalConfig, tasks: list[tuple], bar, sink: Callable[[list[dict]], None]) -> list[dict]:
     """Rows of every task, in task order. Every batched rollout is independent and seeded by its
     chunk, so with several workers the rollouts are spread over processes with a share of the
-    threads each; the rows are the same as the serial ones."""
+    threads each; the rows are the same as the serial ones. ``bar`` counts episode-steps; each
+    finished rollout's rows go to ``sink`` at once. SIGINT raises :class:`Interrupted` with the rows
+    of the rollouts that finished."""
     workers = _workers(cfg, len(tasks))
+    done: dict[int, list[dict]] = {}
+
+    def finished() -> list[dict]:
+        return [row for i in sorted(done) for row in done[i]]
+
     if workers == 1:
-        rows = []
-        for task in tasks:
-            bar.set_postfix_str(f"{task[1]} {task[3]} {task[4]}")
-            rows += evaluate_chunk(cfg, *task, device=torch.device(cfg.device))
-            bar.update(len(task[-1]))
-        return rows
+        try:
+            for i, task in enumerate(tasks):
+                bar.set_postfix_str(f"{task[1]} {task[3]} {task[4]}")
+                done[i] = evaluate_chunk(cfg, *task, device=torch.device(cfg.device), on_steps=bar.update)
+                sink(done[i])
+        except KeyboardInterrupt:
+            raise Interrupted(finished(), len(done), len(tasks)) from None
+        return finished()
     import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
     threads = max(1, (cfg.threads or torch.get_num_threads()) // workers)
     bar.set_postfix_str(f"{len(tasks)} rollouts in {workers} processes")
-    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = [pool.submit(_evaluate_in_worker, cfg, threads, *task) for task in tasks]
-        rows = []
-        for future, task in zip(futures, tasks):
-            rows += future.result()
-            bar.update(len(task[-1]))
-    return rows
+    context = multiprocessing.get_context("spawn")
+    counter = context.Value("q", 0)
+    pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_init_worker, initargs=(counter,))
+    try:
+        futures = {pool.submit(_evaluate_in_worker, cfg, threads, *task): i for i, task in enumerate(tasks)}
+        pending = set(futures)
+        while pending:
+            ready, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
+            for future in ready:
+                done[futures[future]] = future.result()
+                sink(done[futures[future]])
+            bar.update(counter.value - bar.n)
+    except KeyboardInterrupt:
+        for process in list(getattr(pool, "_processes", {}).values()):
+            process.terminate()
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise Interrupted(finished(), len(done), len(tasks)) from None
+    pool.shutdown()
+    return finished()
 
 
 def _efficiency(cfg: EvalConfig, summary: list[dict]) -> None:
@@ -324,10 +385,33 @@ def _efficiency(cfg: EvalConfig, summary: list[dict]) -> None:
 def run(cfg: EvalConfig) -> dict:
     tasks = _tasks(cfg)
     run_dir = prepare_run(cfg, "evaluate")
+    try:
+        return _run_in(cfg, tasks, run_dir)
+    finally:
+        finish_run(run_dir, "evaluate")
+
+
+def _run_in(cfg: EvalConfig, tasks: list[tuple], run_dir: Path) -> dict:
     from tqdm.auto import tqdm
 
-    with tqdm(total=sum(len(t[-1]) for t in tasks), desc="evaluate (episodes)", disable=not cfg.progress) as bar:
-        rows = _evaluate_all(cfg, tasks, bar)
+    partial = run_dir / "episodes.partial.jsonl"  # every finished rollout at once (survives a kill)
+
+    def sink(rows: list[dict]) -> None:
+        with partial.open("a") as f:
+            f.writelines(json.dumps(r) + "\n" for r in rows)
+
+    horizon = cfg.scenario().horizon
+    total = sum(len(t[-1]) for t in tasks) * horizon
+    with tqdm(total=total, desc="evaluate (episode-steps)", unit_scale=True, disable=not cfg.progress) as bar:
+        try:
+            rows = _evaluate_all(cfg, tasks, bar, sink)
+        except Interrupted as stop:
+            metric_columns = [k for k in METRIC_NAMES if k not in EPISODE_COLUMNS]
+            write_csv(run_dir / "episodes.csv", stop.rows, [*EPISODE_COLUMNS, *metric_columns])
+            partial.unlink(missing_ok=True)
+            print(f"evaluate: interrupted; kept the {stop.done} of {stop.total} rollouts that had finished "
+                  f"({len(stop.rows)} episode rows) in {run_dir / 'episodes.csv'}", file=sys.stderr)
+            raise
         check_unique(rows)
         table, chosen = strongest_rows(rows, cfg.attacks)
         cells = rows + (chosen if len(cfg.attacks) > 1 else [])
@@ -336,6 +420,7 @@ def run(cfg: EvalConfig) -> dict:
     metric_columns = [k for k in METRIC_NAMES if k not in EPISODE_COLUMNS]
     write_csv(run_dir / "episodes.csv", rows, [*EPISODE_COLUMNS, *metric_columns])
     (run_dir / "episodes.json").write_text(json.dumps(rows, indent=1))
+    partial.unlink(missing_ok=True)
     write_csv(run_dir / "strongest.csv", table, STRONGEST_COLUMNS)
     write_csv(run_dir / "summary.csv", summary)
     improvement = improvements(cells, reps=max(100, cfg.bootstrap_reps // 2))

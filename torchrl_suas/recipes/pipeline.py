@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from torchrl_suas.recipes.config import parse_config, to_dict
+from torchrl_suas.recipes.run_folder import holds_run
 from torchrl_suas.recipes.stages import run_stage
 
 #: The ablation variants of the paper's Fig. 5: (lambda_inv, lambda_anchor) overrides of the robust
@@ -24,8 +25,9 @@ VARIANTS: dict[str, dict[str, float]] = {
 }
 
 #: Fields that do not change a stage's outputs (excluded from its hash); ``policy`` is an alias that
-#: ``EvalConfig`` resolves into ``policies``, ``workers`` only spreads its policies over processes.
-_VOLATILE = ("run_dir", "resume", "progress", "threads", "logger", "device", "policy", "workers")
+#: ``EvalConfig`` resolves into ``policies``, ``workers`` only spreads its policies over processes;
+#: ``overwrite`` and ``fork`` only say what happens to an existing run folder.
+_VOLATILE = ("run_dir", "resume", "progress", "threads", "logger", "device", "policy", "workers", "overwrite", "fork")
 
 
 def _overrides(values: dict[str, Any], prefix: str = "") -> list[str]:
@@ -80,6 +82,8 @@ def _resume_or_start(folder: Path, schema, overrides, cfg, run, log):
             stale = folder.with_name(f"{folder.name}.stale-{int(time.time())}")
             log(f"cannot resume {latest} ({str(err).splitlines()[0]}); moving it to {stale} and starting afresh")
             folder.rename(stale)
+    if holds_run(folder):  # an attempt that stopped before its first checkpoint: moved aside, not mixed
+        return run(parse_config(schema, overrides + ["overwrite=true"]))
     return run(cfg)
 
 
@@ -95,7 +99,9 @@ def evaluation_stage(name: str, folder: Path, policies: dict[str, str], teacher:
     cfg = parse_config(EvalConfig, overrides)
 
     def go():
-        out = run(cfg)
+        # a stage that has to run again replaces the folder's unfinished or outdated content (moved aside)
+        run_cfg = parse_config(EvalConfig, overrides + ["overwrite=true"]) if holds_run(folder) else cfg
+        out = run(run_cfg)
         return {"summary_csv": str(folder / "summary.csv"), "episodes_csv": str(folder / "episodes.csv"),
                 "command": "torchrl-suas evaluate " + " ".join(overrides), "summary": out["summary"]}
 

@@ -28,7 +28,7 @@ from torchrl_suas.recipes.checkpoint import (
     load_state_dict_checked,
 )
 
-__all__ = ["MODEL_STATE_KEY", "checkpoint_metadata", "load_actor_critic", "model_from_metadata"]
+__all__ = ["MODEL_STATE_KEY", "checkpoint_metadata", "check_loadable", "load_actor_critic", "model_from_metadata"]
 
 #: Key of the actor-critic ``state_dict`` inside a checkpoint's ``state``.
 MODEL_STATE_KEY = "model"
@@ -55,7 +55,8 @@ def model_from_metadata(metadata: Mapping[str, Any], env: EnvBase, *, device=Non
     except (TypeError, ValueError) as err:
         raise CheckpointError(f"{path}: cannot build the checkpoint's model for this env: {err}") from None
     # n_intruders / n_actions come from the env's specs: they must match the trained network.
-    check_metadata(model_meta, ac.metadata(), path=path)
+    # (the recorded config with the defaults of fields added since, which do not change the network)
+    check_metadata({**model_meta, "config": config.to_dict()}, ac.metadata(), path=path)
     return ac
 
 
@@ -85,3 +86,15 @@ def load_actor_critic(path: str | os.PathLike, env: EnvBase, device=None) -> SUA
     load_state_dict_checked(ac.operator, state, name=MODEL_STATE_KEY, path=path)
     ac.operator.eval()
     return ac
+
+
+def check_loadable(path: str | os.PathLike, scenario, key: str) -> SUASActorCritic:
+    """Load ``path`` for an airspace of ``scenario``; a ConfigError naming ``key`` and the file if it
+    is not a trained actor-critic that can act there (so a run refuses it before any work)."""
+    from torchrl_suas.envs import AirspaceEnv
+    from torchrl_suas.recipes.config import ConfigError, one_line
+
+    try:
+        return load_actor_critic(path, AirspaceEnv(scenario, batch_size=[1]))
+    except CheckpointError as err:
+        raise ConfigError(f"{key}: {one_line(err)}") from None

@@ -25,7 +25,7 @@ from pathlib import Path
 
 from torchrl_suas.analysis.tables import read_episodes_csv, strongest_rows, summarise, write_csv
 from torchrl_suas.evaluation.suite import SUITES
-from torchrl_suas.recipes.common import prepare_run
+from torchrl_suas.recipes.common import finish_run, prepare_run
 from torchrl_suas.recipes.config import RecipeConfig, check, to_yaml
 from torchrl_suas.recipes.evaluate import PAPER_GRID, SUITE_EPISODES, SUITE_GRID
 from torchrl_suas.recipes.pipeline import VARIANTS, evaluation_stage, training_stage
@@ -217,11 +217,17 @@ def shipped_policies(cfg, seed: int = 0) -> dict[str, str]:
 
 
 def run(cfg: ReproduceConfig) -> dict:
-    from torchrl_suas.recipes import report
-
     if not cfg.run_dir:  # a fixed folder, so that the same command continues an interrupted run
         cfg.run_dir = str(Path("outputs") / f"reproduce-{cfg.preset}{'-pretrained' if cfg.pretrained else ''}")
-    root = prepare_run(cfg, "reproduce")
+    root = prepare_run(cfg, "reproduce", continues=True)
+    try:
+        return _reproduce(cfg, root)
+    finally:
+        finish_run(root, "reproduce")
+
+
+def _reproduce(cfg: ReproduceConfig, root: Path) -> dict:
+    from torchrl_suas.recipes import report
     from torchrl_suas.recipes.stages import PipelineProgress
 
     seeds = [int(s) for s in cfg.resolved("seeds")]

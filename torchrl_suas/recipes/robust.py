@@ -21,13 +21,14 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import torch
 from torchrl.envs import TransformedEnv
 
 from torchrl_suas.losses import RobustClipPPOLoss
-from torchrl_suas.recipes.config import check
-from torchrl_suas.recipes.policies import load_actor_critic
+from torchrl_suas.recipes.config import ConfigError, check
+from torchrl_suas.recipes.policies import check_loadable, load_actor_critic
 from torchrl_suas.recipes.train import TrainConfig, TrainHook, episode_seed, make_env, make_loss, resolve_checkpoint, train
 from torchrl_suas.transforms import GPSSpoofTransform, airspace_kappa
 
@@ -39,7 +40,7 @@ PAPER_CURRICULUM = (0.0, 0.05, 0.15, 0.25, 0.35, 0.5)
 class RobustConfig(TrainConfig):
     """Schema of the ``robust`` recipe: :class:`TrainConfig` plus the paper's phase-2 settings.
 
-    teacher: the phase-1 checkpoint (file or run folder) providing ``pi_theta_bar`` and ``V_phi_bar``.
+    teacher: the phase-1 checkpoint (file, run folder or shipped policy name such as ``nominal``) providing ``pi_theta_bar`` and ``V_phi_bar``.
     lambda_inv, lambda_anchor: weights of ``eq:full_actor_loss`` (paper: 0.01 each).
     inv_grad_through_clean: see :class:`~torchrl_suas.losses.RobustClipPPOLoss` (default true).
     curriculum: the R values (paper: 0, 0.05, 0.15, 0.25, 0.35, 0.5); curriculum_mode staged|sampled.
@@ -59,8 +60,14 @@ class RobustConfig(TrainConfig):
 
     def __post_init__(self):
         super().__post_init__()
-        check(bool(self.teacher), "teacher", "a phase-1 checkpoint file or run folder", self.teacher)
-        resolve_checkpoint(self.teacher, key="teacher")
+        check(bool(self.teacher), "teacher", "a phase-1 checkpoint file, run folder or shipped policy name",
+              self.teacher)
+        teacher = check_loadable(self.teacher_path(), self.scenario(), "teacher")
+        if self.warm_start and teacher.config != self.model_config():
+            ours, theirs = self.model_config().to_dict(), teacher.config.to_dict()
+            diff = ", ".join(f"model.{k}: teacher {theirs[k]!r}, this run {ours[k]!r}" for k in ours if ours[k] != theirs[k])
+            raise ConfigError(f"warm_start: the teacher's architecture differs ({diff}); set model.* to the "
+                              "teacher's or warm_start=false")
         check(self.lambda_inv >= 0, "lambda_inv", ">= 0", self.lambda_inv)
         check(self.lambda_anchor >= 0, "lambda_anchor", ">= 0", self.lambda_anchor)
         check(len(self.curriculum) > 0 and all(0.0 <= float(r) <= 1.0 for r in self.curriculum), "curriculum",
@@ -72,6 +79,11 @@ class RobustConfig(TrainConfig):
               "1 (the curriculum sets corruption_prob on the collector's env in this process)", self.collector_workers)
 
     def teacher_path(self):
+        """The teacher's checkpoint: a file, a run folder's latest checkpoint, or a shipped policy."""
+        from torchrl_suas.pretrained import shipped_path
+
+        if not Path(self.teacher).exists() and shipped_path(self.teacher) is not None:
+            return shipped_path(self.teacher)
         return resolve_checkpoint(self.teacher, key="teacher")
 
 

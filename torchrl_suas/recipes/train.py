@@ -49,7 +49,9 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import json
 import math
+import shutil
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -88,8 +90,9 @@ from torchrl_suas.recipes.checkpoint import (
     save_checkpoint,
     set_rng_state,
 )
-from torchrl_suas.recipes.common import make_logger, prepare_run
+from torchrl_suas.recipes.common import finish_run, make_logger, prepare_run
 from torchrl_suas.recipes.config import ConfigError, RecipeConfig, check, to_dict, with_added_defaults
+from torchrl_suas.recipes.run_folder import RunFolderError, check_run_dir
 from torchrl_suas.recipes.policies import MODEL_STATE_KEY, checkpoint_metadata, model_from_metadata
 from torchrl_suas.training import ENTROPY_SCHEDULES, entropy_coeff_at, policy_statistics, term_gradient_norms
 
@@ -136,7 +139,7 @@ EMBEDDING_NAME = "embedding"
 #: Config fields that may differ between a checkpoint and the run resuming it (they do not change
 #: what is computed). Everything else must match, or the resume is a CheckpointError.
 RESUME_MUTABLE = ("run_dir", "resume", "progress", "logger", "threads", "device", "total_agent_transitions",
-                  "max_iterations", "checkpoint_every")
+                  "max_iterations", "checkpoint_every", "overwrite", "fork")
 
 
 # --------------------------------------------------------------------------------------- config
@@ -172,7 +175,13 @@ class TrainConfig(RecipeConfig):
         checkpoint_every: iterations between checkpoints, each written at the first episode
             boundary at or after that many iterations (0: every episode, i.e. every
             ``env.horizon / rollout_steps`` iterations); a final checkpoint is always written.
-        resume: a checkpoint file (or a run folder: its ``checkpoints/latest.pt``) to continue.
+        resume: a checkpoint file (or a run folder: its ``checkpoints/latest.pt``) to continue. The
+            run continues in the checkpoint's run folder if it is that folder's latest checkpoint;
+            an earlier one is refused there (it would rewrite the later history) unless ``fork``.
+        fork: continue from ``resume`` in a new run folder (``run_dir``, default
+            ``<run>-fork-it<iteration>``) holding ``fork.json`` (parent checkpoint and iteration) and
+            the parent's logs up to that checkpoint. A ``run_dir`` other than the checkpoint's run
+            folder is a fork as well.
     """
 
     total_agent_transitions: int = 2_000_000
@@ -197,6 +206,7 @@ class TrainConfig(RecipeConfig):
     model: dict = field(default_factory=dict)
     checkpoint_every: int = 0
     resume: str = ""
+    fork: bool = False
 
     def __post_init__(self):
         super().__post_init__()
@@ -225,6 +235,7 @@ class TrainConfig(RecipeConfig):
         check(self.device == "cpu" or self.collector_workers == 1, "collector_workers",
               "1 unless device=cpu", self.collector_workers)
         self.model_config()  # validates model.*
+        check(not self.fork or bool(self.resume), "fork", "used with resume=<checkpoint>", self.fork)
         if self.resume:
             resolve_checkpoint(self.resume)  # ConfigError if it does not exist
 
@@ -446,7 +457,8 @@ def ppo_update(cfg: TrainConfig, rows: TensorDictBase, loss: ClipPPOLoss, optimi
                groups: dict | None = None) -> dict:
     """``cfg.epochs`` passes over ``rows`` in minibatches (replay buffer, sampling without replacement).
 
-    Each step minimises the sum of the loss's ``loss_*`` entries, with gradient-norm clipping.
+    Each step minimises the sum of the loss's ``loss_*`` entries, with gradient-norm clipping; a
+    non-finite loss term or gradient raises ``FloatingPointError`` (naming the terms) before the step.
     Returns the mean of every loss output and of ``grad_norm`` over the steps and, with parameter
     ``groups``, the per-term gradient norms of the first minibatch (``grad/<term>/<group>``,
     :func:`~torchrl_suas.training.term_gradient_norms`).
@@ -467,9 +479,16 @@ def ppo_update(cfg: TrainConfig, rows: TensorDictBase, loss: ClipPPOLoss, optimi
             if groups and steps == 0:
                 term_norms = term_gradient_norms(out, groups)
             total = sum(v for k, v in out.items() if k.startswith("loss_"))
+            if not torch.isfinite(total):
+                bad = [k for k, v in out.items() if k.startswith("loss_") and not torch.isfinite(v).all()]
+                raise FloatingPointError(f"non-finite loss term(s) {bad} at gradient step {steps}: the update is "
+                                         "not applied; the run folder keeps its last good checkpoint")
             optimizer.zero_grad(set_to_none=True)
             total.backward()
             grad_norm = torch.nn.utils.clip_grad_norm_(params, cfg.max_grad_norm)
+            if not torch.isfinite(grad_norm):
+                raise FloatingPointError(f"non-finite gradient (norm {float(grad_norm)}) at gradient step {steps}: "
+                                         "the update is not applied; the run folder keeps its last good checkpoint")
             optimizer.step()
             steps += 1
             values = {k: v.detach().float().mean() for k, v in out.items() if isinstance(v, torch.Tensor)}
@@ -594,6 +613,50 @@ def _check_resume_config(found: dict, cfg: TrainConfig, path: Path) -> None:
                               + "\n  ".join(problems))
 
 
+def _resume_target(cfg: TrainConfig, ckpt_path: Path, payload: dict) -> tuple[TrainConfig, Path | None]:
+    """``(cfg with run_dir set, parent run folder or None)``: where a resumed run writes.
+
+    In place (parent None) if ``ckpt_path`` is its run folder's latest checkpoint; a fork (a new folder)
+    with ``fork=true`` or a different ``run_dir``; otherwise a RunFolderError naming ``resume``.
+    """
+    home = ckpt_path.parent.parent if ckpt_path.parent.name == "checkpoints" else None
+    if home is None and not cfg.run_dir:
+        raise RunFolderError(f"resume: {ckpt_path} is not in a run folder's checkpoints/: give the run a run_dir")
+    in_place = home is not None and not cfg.fork and (not cfg.run_dir or Path(cfg.run_dir).resolve() == home.resolve())
+    iteration = int(payload["state"]["counters"]["iteration"])
+    if in_place:
+        latest = home / "checkpoints" / "latest.pt"
+        if latest.is_file() and latest.resolve() != ckpt_path.resolve():
+            newest = int(load_checkpoint(latest)["state"]["counters"]["iteration"])
+            if newest != iteration:
+                raise RunFolderError(
+                    f"resume: {ckpt_path} is iteration {iteration} of {home}, whose latest checkpoint is iteration "
+                    f"{newest}; continuing here would rewrite iterations {iteration + 1}-{newest}: add fork=true "
+                    f"(a new folder {home}-fork-it{iteration}) or give another run_dir")
+        return dataclasses.replace(cfg, run_dir=str(home)), None
+    run_dir = cfg.run_dir or str(_free_name(Path(f"{home}-fork-it{iteration}")))
+    check_run_dir(run_dir)
+    return dataclasses.replace(cfg, run_dir=run_dir), home or ckpt_path.parent
+
+
+def _free_name(path: Path) -> Path:
+    k = 0
+    while (candidate := path if k == 0 else path.with_name(f"{path.name}-{k}")).exists():
+        k += 1
+    return candidate
+
+
+def _start_fork(run_dir: Path, parent: Path, ckpt_path: Path, payload: dict) -> None:
+    """Record the fork's parent (None: a checkpoint outside a run folder) and copy its logs up to the checkpoint."""
+    counters = payload["state"]["counters"]
+    if parent is not None and (parent / "logs").is_dir() and not (run_dir / "logs").exists():
+        shutil.copytree(parent / "logs", run_dir / "logs")
+        _truncate_csv_logs(run_dir, counters["agent_transitions"])
+    (run_dir / "fork.json").write_text(json.dumps({"parent_run": str(parent), "parent_checkpoint": str(ckpt_path),
+                                                   "iteration": counters["iteration"],
+                                                   "agent_transitions": counters["agent_transitions"]}, indent=1))
+
+
 def _truncate_csv_logs(run_dir: Path, step: int) -> None:
     """Drop CSV log rows after ``step`` (logged after the checkpoint by a run that was killed)."""
     for csv in (run_dir / "logs").glob("*/scalars/**/*.csv"):
@@ -666,7 +729,7 @@ def train(
         hooks: :class:`TrainHook` objects, called in order.
         init_model: called on the fresh model of a new (not resumed) run, e.g. to copy teacher weights.
     """
-    payload = None
+    payload, parent = None, None
     if cfg.resume:  # read and check the checkpoint before any work
         ckpt_path = resolve_checkpoint(cfg.resume)
         payload = load_checkpoint(ckpt_path)
@@ -677,9 +740,10 @@ def train(
             if key not in payload["state"]:
                 raise CheckpointError(f"{ckpt_path}: not a resumable training checkpoint (no {key!r})")
         _check_resume_config(payload["state"]["config"], cfg, ckpt_path)
-        if not cfg.run_dir:
-            cfg = dataclasses.replace(cfg, run_dir=str(ckpt_path.parent.parent))
-    run_dir = prepare_run(cfg, recipe)
+        cfg, parent = _resume_target(cfg, ckpt_path, payload)
+    run_dir = prepare_run(cfg, recipe, continues=payload is not None and parent is None)
+    if parent is not None:
+        _start_fork(run_dir, parent, ckpt_path, payload)
 
     main_env = env_factory(cfg, cfg.num_envs // cfg.collector_workers)
     if payload is not None:
@@ -802,6 +866,7 @@ def train(
         collector.shutdown()
         if logger is not None and hasattr(logger, "experiment") and hasattr(logger.experiment, "finish"):
             logger.experiment.finish()
+        finish_run(run_dir, recipe)
 
     return {
         "run_dir": str(run_dir),

@@ -1,0 +1,122 @@
+"""Bad inputs at the CLI: each gets one line naming the key or file, exit status 2, no new folder and
+no changed file (issue 11's table; one row per input)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+
+from torchrl_suas.cli import main
+from torchrl_suas.pretrained import shipped_path
+from torchrl_suas.recipes.config import parse_config
+from torchrl_suas.recipes.robust import RobustConfig
+
+TINY = ["num_envs=2", "rollout_steps=20", "env.horizon=40", "env.n_slots=8", "env.min_headway=2",
+        "env.arrival_rate=0.3", "epochs=1", "minibatch_size=64", "model.hidden=16", "model.heads=2",
+        "progress=false", "threads=1"]
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """A tiny phase-1 run (checkpoints at iterations 2 and 4) and a tiny robust run from it, plus bad files."""
+    root = tmp_path_factory.mktemp("runs")
+    cwd = os.getcwd()
+    os.chdir(root)
+    try:
+        assert main(["train", f"run_dir={root / 'base'}", *TINY, "max_iterations=4", "checkpoint_every=2"]) == 0
+        assert main(["robust", f"run_dir={root / 'rob'}", f"teacher={root / 'base'}", *TINY, "max_iterations=1"]) == 0
+    finally:
+        os.chdir(cwd)
+    (root / "empty.pt").write_bytes(b"")
+    (root / "random.pt").write_bytes(torch.Generator().manual_seed(0).initial_seed().to_bytes(8, "little") * 64)
+    (root / "text.pt").write_text("not a checkpoint\n")
+    (root / "a_file").write_text("x\n")
+    return root
+
+
+def _snapshot(root: Path) -> dict:
+    return {p: p.read_bytes() for p in root.rglob("*") if p.is_file() and p.name != ".owner"}
+
+
+# (recipe, arguments with {root} for the fixture folder, fragment the one line must contain)
+CASES = [
+    ("evaluate", ["attack=banana"], "attack: 'banana'"),
+    ("evaluate", ["attack=banana", "corruption_probs=[0]"], "attack: 'banana'"),
+    ("train", ["device=banana"], "device:"),
+    ("train", ["seed=-1"], "seed:"),
+    ("evaluate", ["corruption_probs=[abc]"], "corruption_probs:"),
+    ("evaluate", ["corruption_probs=[0.5,0.5]"], "corruption_probs:"),
+    ("evaluate", ["policies=[nominal,robust]", "labels=[a,a]"], "policies:"),
+    ("train", ["env.speed_min=abc"], "env.speed_min"),
+    ("train", ["env.alpha=nan"], "env.alpha"),
+    ("train", ["env.dt=1000"], "env.dt"),
+    ("train", ["env.dt=5"], "env.dt"),  # 5 s x 36 m/s > the 100 m NMAC radius
+    ("train", ["learning_rate=1e-3"], "learning_rate"),
+    ("train", ["run_dir={root}/a_file"], "a_file is a file"),
+    ("train", ["run_dir={root}/base", *TINY], "already holds a run"),
+    ("train", [*TINY, "fork=true"], "fork:"),
+    ("train", [*TINY, "resume={root}/base/checkpoints/iter_000002.pt"], "fork=true"),
+    ("train", [*TINY, "resume={root}/rob/checkpoints/final.pt"], "written by recipe 'robust'"),
+    ("train", [*TINY, f"resume={shipped_path('nominal')}"], "not a resumable training checkpoint"),
+    ("evaluate", ["policy={root}/empty.pt", "corruption_probs=[0]"], "empty.pt"),
+    ("evaluate", ["policy={root}/random.pt", "corruption_probs=[0]"], "random.pt"),
+    ("evaluate", ["policy={root}/text.pt", "corruption_probs=[0]"], "text.pt"),
+    ("evaluate", ["policy={root}/base/checkpoints/final.pt", "env.max_intruders=3", "corruption_probs=[0]"],
+     "n_intruders"),
+    ("evaluate", ["policy=robust", "teacher={root}/text.pt"], "teacher:"),
+    ("robust", ["teacher={root}/base", "warm_start=true", *TINY, "model.hidden=32"], "warm_start: "),
+    ("robust", ["teacher={root}/text.pt", *TINY], "teacher:"),
+    ("robust", ["teacher=no_such_policy", *TINY], "teacher:"),
+]
+if not torch.cuda.is_available():
+    CASES.append(("train", ["device=cuda"], "CUDA is not available"))
+
+
+@pytest.mark.parametrize("recipe, args, fragment", CASES, ids=[f"{c[0]}:{' '.join(c[1][:1] + c[1][-1:])}" for c in CASES])
+def test_bad_input_is_one_line_exit_2_and_touches_nothing(runs, tmp_path, monkeypatch, capsys, recipe, args, fragment):
+    monkeypatch.chdir(tmp_path)
+    before = _snapshot(runs)
+    status = main([recipe, *(a.format(root=runs) for a in args)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 2
+    assert len(err) == 1 and fragment in err[0], err
+    assert list(tmp_path.iterdir()) == []  # no run folder (not even outputs/)
+    assert _snapshot(runs) == before
+
+
+def test_a_folder_in_use_is_refused_naming_the_owner(runs, tmp_path, monkeypatch, capsys):
+    folder = tmp_path / "busy"
+    holder = subprocess.Popen([sys.executable, "-c", (
+        "import sys, time; from torchrl_suas.recipes.run_folder import claim_run_dir; "
+        f"claim_run_dir({str(folder)!r}, 'train'); print('ready', flush=True); time.sleep(60)")],
+        stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "ready"
+        monkeypatch.chdir(tmp_path)
+        before = _snapshot(folder)
+        status = main(["train", f"run_dir={folder}", "overwrite=true", *TINY])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert status == 2 and len(err) == 1 and f"PID {holder.pid}" in err[0], err
+        assert _snapshot(folder) == before and sorted(p.name for p in tmp_path.iterdir()) == ["busy"]
+    finally:
+        holder.kill()
+        holder.wait()
+
+
+def test_two_default_folders_in_the_same_second_are_distinct(tmp_path, monkeypatch):
+    from torchrl_suas.recipes.run_folder import claim_run_dir, release_run_dir
+
+    monkeypatch.chdir(tmp_path)
+    first, second = claim_run_dir("", "evaluate"), claim_run_dir("", "evaluate")
+    assert first != second and first.parent == second.parent == Path("outputs/evaluate")
+    release_run_dir(first), release_run_dir(second)
+
+
+def test_robust_accepts_a_shipped_teacher_name():
+    cfg = parse_config(RobustConfig, ["teacher=nominal"])
+    assert cfg.teacher_path() == shipped_path("nominal")
