@@ -124,7 +124,7 @@ def test_reproduce_from_the_shipped_policies_trains_nothing(tmp_path):
 def test_reproduce_from_the_shipped_policies_of_two_seeds(tmp_path):
     from torchrl_suas.recipes.reproduce import shipped_seeds
 
-    assert shipped_seeds() == [0, 1]
+    assert shipped_seeds() == [0, 1, 2]
     cfg = parse_config(ReproduceConfig, ["preset=quick", "pretrained=true", "seeds=[0,1]", f"run_dir={tmp_path}",
                                          "progress=false", "episodes=1", "corruption_probs=[0]", "variants=[]"])
     out = run(cfg)
@@ -173,3 +173,31 @@ def test_reproduce_strongest_suite_across_shipped_seeds(tmp_path):
     assert "P(robust has fewer NMAC events than the reference)" in report and "| strongest | sampled |" in report
     with pytest.raises(Exception, match="suite"):
         parse_config(ReproduceConfig, ["suite=banana"])
+
+
+def test_stage_fingerprints_consumed_checkpoints_by_content(tmp_path):
+    from torchrl_suas.recipes.stages import completed, run_stage
+
+    a = tmp_path / "a"
+    (a / "teacher").mkdir(parents=True)
+    (a / "teacher" / "final.pt").write_bytes(b"weights-1")
+    spec = {"recipe": "robust", "teacher": str(a / "teacher" / "final.pt"), "lr": 1e-3}
+    logs = []
+    run_stage("s", a / "stage", spec, lambda: {"ok": 1}, log=logs.append)
+    # the whole folder moves: the same teacher content under another path is the same stage
+    b = tmp_path / "b"
+    a.rename(b)
+    moved = {**spec, "teacher": str(b / "teacher" / "final.pt")}
+    assert completed(b / "stage", moved) is not None
+    assert run_stage("s", b / "stage", moved, lambda: {"ok": 2}, log=logs.append)["result"] == {"ok": 1}
+    # other teacher weights at the same path, or another value: run again, naming every differing key
+    (b / "teacher" / "final.pt").write_bytes(b"weights-2")
+    assert completed(b / "stage", moved) is None
+    logs.clear()
+    assert run_stage("s", b / "stage", {**moved, "lr": 1e-4}, lambda: {"ok": 3}, log=logs.append)["result"] == {"ok": 3}
+    assert "recorded config differs" in logs[0] and "teacher: recorded 'sha256:" in logs[0] and "lr: recorded 0.001" in logs[0]
+    # a record whose outputs do not match (verify gives a reason) is run again
+    logs.clear()
+    out = run_stage("s", b / "stage", {**moved, "lr": 1e-4}, lambda: {"ok": 4}, log=logs.append,
+                    verify=lambda record: "final.pt is missing")
+    assert out["result"] == {"ok": 4} and "final.pt is missing" in logs[0]

@@ -67,7 +67,30 @@ def training_stage(name: str, recipe: str, folder: Path, settings: dict[str, Any
                 "agent_transitions_per_s": summary["agent_transitions_per_s"],
                 "command": "torchrl-suas " + recipe + " " + " ".join(overrides)}
 
-    return run_stage(name, folder, spec, go, log=log, progress=progress, schema=schema)
+    def verify(record: dict) -> str | None:
+        return _checkpoint_matches(folder / "checkpoints" / "final.pt", cfg)
+
+    record = run_stage(name, folder, spec, go, log=log, progress=progress, schema=schema, verify=verify)
+    # the folder may have moved since the record was written: point at the checkpoint where it is now
+    return {**record, "result": {**record["result"], "checkpoint": str(folder / "checkpoints" / "final.pt")}}
+
+
+def _checkpoint_matches(path: Path, cfg) -> str | None:
+    """Why a finished training stage's checkpoint does not match its config (``None`` if it does)."""
+    from torchrl_suas.recipes.checkpoint import CheckpointError, load_checkpoint
+
+    if not path.is_file():
+        return f"{path} is missing"
+    try:
+        state = load_checkpoint(path)["state"]
+    except CheckpointError as err:
+        return str(err).splitlines()[0]
+    budget = state.get("config", {}).get("total_agent_transitions")
+    done = state.get("counters", {}).get("agent_transitions", 0)
+    if budget != cfg.total_agent_transitions or done < cfg.total_agent_transitions and not cfg.max_iterations:
+        return (f"{path} was trained with total_agent_transitions={budget} ({done} done), the stage asks for "
+                f"{cfg.total_agent_transitions}")
+    return None
 
 
 def _resume_or_start(folder: Path, schema, overrides, cfg, run, log):
@@ -80,7 +103,7 @@ def _resume_or_start(folder: Path, schema, overrides, cfg, run, log):
             return run(parse_config(schema, overrides + [f"resume={latest}"]))
         except CheckpointError as err:
             stale = folder.with_name(f"{folder.name}.stale-{int(time.time())}")
-            log(f"cannot resume {latest} ({str(err).splitlines()[0]}); moving it to {stale} and starting afresh")
+            log(f"cannot resume {latest}; moving it to {stale} and starting afresh: {err}")
             folder.rename(stale)
     if holds_run(folder):  # an attempt that stopped before its first checkpoint: moved aside, not mixed
         return run(parse_config(schema, overrides + ["overwrite=true"]))
@@ -105,4 +128,7 @@ def evaluation_stage(name: str, folder: Path, policies: dict[str, str], teacher:
         return {"summary_csv": str(folder / "summary.csv"), "episodes_csv": str(folder / "episodes.csv"),
                 "command": "torchrl-suas evaluate " + " ".join(overrides), "summary": out["summary"]}
 
-    return run_stage(name, folder, {"recipe": "evaluate", **_spec(cfg)}, go, log=log, progress=progress)
+    record = run_stage(name, folder, {"recipe": "evaluate", **_spec(cfg)}, go, log=log, progress=progress,
+                       verify=lambda record: None if (folder / "episodes.csv").is_file() else "episodes.csv is missing")
+    return {**record, "result": {**record["result"], "summary_csv": str(folder / "summary.csv"),
+                                 "episodes_csv": str(folder / "episodes.csv")}}

@@ -37,27 +37,76 @@ def write_json_atomic(path: Path, payload: dict) -> None:
     os.replace(tmp, path)
 
 
+#: Spec keys naming checkpoint files a stage consumes: fingerprinted by content, not by path, so a
+#: moved or renamed reproduce folder does not retrain anything.
+CHECKPOINT_KEYS = ("teacher", "policies")
+_DIGESTS: dict[tuple, str] = {}
+
+
+def file_digest(path: str | os.PathLike) -> str:
+    """``sha256:<hex>`` of a file's bytes (cached per path, size and modification time)."""
+    stat = os.stat(path)
+    key = (str(Path(path).resolve()), stat.st_size, stat.st_mtime_ns)
+    if key not in _DIGESTS:
+        digest = hashlib.sha256()
+        with open(path, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                digest.update(block)
+        _DIGESTS[key] = f"sha256:{digest.hexdigest()}"
+    return _DIGESTS[key]
+
+
+def fingerprint(spec: dict[str, Any]) -> dict[str, Any]:
+    """``spec`` with every existing checkpoint file under :data:`CHECKPOINT_KEYS` replaced by its digest."""
+    def digest(value):
+        if isinstance(value, str) and value and Path(value).is_file():
+            return file_digest(value)
+        return value
+
+    out = dict(spec)
+    for key in CHECKPOINT_KEYS:
+        if isinstance(out.get(key), (list, tuple)):
+            out[key] = [digest(v) for v in out[key]]
+        elif key in out:
+            out[key] = digest(out[key])
+    return out
+
+
+def _recorded_fingerprint(record: dict, spec: dict, schema: type | None) -> dict | None:
+    found = record.get("fingerprint") or (fingerprint(record["spec"]) if isinstance(record.get("spec"), dict) else None)
+    if found is None or schema is None:
+        return found
+    # a record written before a field existed matches when that field is at its default
+    return {k: v for k, v in with_added_defaults(found, schema).items() if k in found or k in spec}
+
+
+def differences(recorded: dict, requested: dict) -> list[str]:
+    """``key: recorded X, requested Y`` for every key whose value differs."""
+    return [f"{k}: recorded {recorded.get(k, '<missing>')!r}, requested {requested.get(k, '<missing>')!r}"
+            for k in sorted(set(recorded) | set(requested)) if recorded.get(k, "<missing>") != requested.get(k, "<missing>")]
+
+
+def read_record(folder: Path) -> dict | None:
+    """The stage record of ``folder`` (``None`` if there is none or it is unreadable)."""
+    marker = Path(folder) / MARKER
+    try:
+        return json.loads(marker.read_text()) if marker.is_file() else None
+    except (json.JSONDecodeError, OSError):
+        return None
+
+
 def completed(folder: Path, spec: dict, schema: type | None = None) -> dict | None:
     """The recorded result if ``folder`` holds a completed stage with this spec, else ``None``.
 
-    With the stage's config ``schema``, a record written before a field existed matches when that
-    field is at its default (:func:`~torchrl_suas.recipes.config.with_added_defaults`).
+    Specs are compared by :func:`fingerprint` (consumed checkpoints by content); with the stage's
+    config ``schema``, a record written before a field existed matches when that field is at its
+    default (:func:`~torchrl_suas.recipes.config.with_added_defaults`).
     """
-    marker = Path(folder) / MARKER
-    if not marker.is_file():
+    record = read_record(folder)
+    if record is None:
         return None
-    try:
-        record = json.loads(marker.read_text())
-    except json.JSONDecodeError:
-        return None
-    if record.get("hash") == spec_hash(spec):
-        return record
-    recorded = record.get("spec")
-    if schema is not None and isinstance(recorded, dict):
-        filled = {k: v for k, v in with_added_defaults(recorded, schema).items() if k in recorded or k in spec}
-        if spec_hash(filled) == spec_hash(spec):
-            return record
-    return None
+    found = _recorded_fingerprint(record, spec, schema)
+    return record if found is not None and spec_hash(found) == spec_hash(fingerprint(spec)) else None
 
 
 class PipelineProgress:
@@ -101,11 +150,21 @@ class PipelineProgress:
 
 
 def run_stage(name: str, folder: Path, spec: dict, fn: Callable[[], dict], log=print,
-              progress: PipelineProgress | None = None, schema: type | None = None) -> dict:
+              progress: PipelineProgress | None = None, schema: type | None = None,
+              verify: Callable[[dict], str | None] | None = None) -> dict:
     """Run ``fn`` unless ``folder`` already holds this stage with the same spec (see :func:`completed`
-    for ``schema``); returns its record."""
+    for ``schema``) and ``verify(record)`` finds its outputs consistent (it returns a reason if not);
+    returns its record. A record that does not match is reported with every differing key."""
     folder = Path(folder)
     record = completed(folder, spec, schema)
+    reason = verify(record) if record is not None and verify is not None else None
+    if reason is not None:
+        log(f"[{name}] recorded outputs do not match the record ({reason}): running it again")
+        record = None
+    elif record is None and (old := read_record(folder)) is not None:
+        found = _recorded_fingerprint(old, spec, schema) or {}
+        log(f"[{name}] the recorded config differs; running it again:\n  "
+            + "\n  ".join(differences(found, fingerprint(spec)) or ["(an unreadable record)"]))
     if record is not None:
         log(f"[{name}] up to date (skipped; {record['wall_s']:.0f} s when it ran)")
         if progress is not None:
@@ -116,7 +175,8 @@ def run_stage(name: str, folder: Path, spec: dict, fn: Callable[[], dict], log=p
         progress.started(name)
     start = time.perf_counter()
     result = fn()
-    record = {"stage": name, "hash": spec_hash(spec), "spec": spec, "result": result,
+    record = {"stage": name, "hash": spec_hash(fingerprint(spec)), "spec": spec, "fingerprint": fingerprint(spec),
+              "result": result,
               "wall_s": time.perf_counter() - start, "finished": time.strftime("%Y-%m-%d %H:%M:%S")}
     write_json_atomic(folder / MARKER, record)
     log(f"[{name}] done in {record['wall_s']:.0f} s")
