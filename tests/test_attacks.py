@@ -222,31 +222,25 @@ def test_corollary1_to_first_order_on_smooth_mlp():
 
 # --------------------------------------------------------------------------- pgd against first_order
 def _attention_critic(n: int, m: int, **overrides):
-    """The paper's attention critic from torchrl_suas.models, if present."""
-    try:
-        from torchrl.data import Categorical, Unbounded
+    """The paper's attention critic (torchrl_suas.models) for an [n, 1 + m, 6] observation."""
+    from torchrl.data import Categorical, Unbounded
 
-        from torchrl_suas.models import make_actor_critic
-    except ImportError:  # pragma: no cover - the models package is written in parallel
-        return None
+    from torchrl_suas.models import make_actor_critic
+
     obs_spec = Unbounded(shape=(n, 1 + m, 6))
     return make_actor_critic(obs_spec, action_spec=Categorical(3, shape=(n,)), hidden=16, **overrides)
 
 
 def test_pgd_drops_value_at_least_as_much_as_first_order():
-    """On the attention critic (else an MLP over the same [N, 6, 6] observation) with its mask input."""
+    """On the attention critic with its mask input."""
     b, n, m = 4, 6, 5
     ac = _attention_critic(n, m)
     td = airspace_td(b, n, m, seed=3, pad_last=False)
-    if ac is not None:
-        critic = ac.critic.requires_grad_(False)
-        value = lambda x: critic(td.clone().set(OBS, x))[("agents", "state_value")].squeeze(-1)  # noqa: E731
-    else:  # TODO(test_pgd_drops_value_at_least_as_much_as_first_order): models absent, MLP stand-in
-        critic = RowMLP(1 + m, 6, scale=500.0).requires_grad_(False)
-        value = lambda x: critic(x).squeeze(-1)  # noqa: E731
+    critic = ac.critic.requires_grad_(False)
+    value = lambda x: critic(td.clone().set(OBS, x))[("agents", "state_value")].squeeze(-1)  # noqa: E731
     kappa = airspace_kappa().expand(1 + m, 6) * td[IMASK][..., None]
     ctx = AttackContext(generator=torch.Generator().manual_seed(0), event_dims=2, critic=critic,
-                        tensordict=td, obs_key=OBS, value_key=("agents", "state_value") if ac else None)
+                        tensordict=td, obs_key=OBS, value_key=("agents", "state_value"))
     s = td[OBS]
     with torch.no_grad():
         v_fo = value(FirstOrderAttack()(s, kappa, ctx))

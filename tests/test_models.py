@@ -328,11 +328,10 @@ def test_cuda_device():
     assert out[VALUE_KEY].device.type == "cuda" and torch.isfinite(out[VALUE_KEY]).all()
 
 
-def test_real_env_rollout_if_available():
-    envs = pytest.importorskip("torchrl_suas.envs")
-    if not hasattr(envs, "AirspaceEnv"):
-        pytest.skip("torchrl_suas.envs.AirspaceEnv not available yet")
-    env = envs.AirspaceEnv(batch_size=[2], seed=0)
+def test_real_env_rollout():
+    from torchrl_suas.envs import AirspaceEnv
+
+    env = AirspaceEnv(batch_size=[2], seed=0)
     ac_env = make_actor_critic(env, **SMALL)
     assert ac_env.n_intruders == env.observation_spec[OBSERVATION_KEY].shape[-2] - 1
     with set_exploration_type(ExplorationType.RANDOM):

@@ -201,3 +201,17 @@ def test_stage_fingerprints_consumed_checkpoints_by_content(tmp_path):
     out = run_stage("s", b / "stage", {**moved, "lr": 1e-4}, lambda: {"ok": 4}, log=logs.append,
                     verify=lambda record: "final.pt is missing")
     assert out["result"] == {"ok": 4} and "final.pt is missing" in logs[0]
+
+
+def test_the_tuned_preset_beside_the_paper_preset():
+    from torchrl_suas.recipes.reproduce import PRESETS, _shipped_name, preset_policies
+    from torchrl_suas.recipes.train import TrainConfig
+
+    paper = parse_config(ReproduceConfig, ["preset=paper"])
+    assert PRESETS["paper"]["train"] == {} and TrainConfig.entropy_coeff == 0.1  # the paper's values
+    assert paper.resolved("variants") == ["inv_only", "anchor_only", "neither"]
+    tuned = parse_config(ReproduceConfig, ["preset=tuned"])
+    assert tuned.resolved("seeds") == [0, 1, 2, 3, 4] and tuned.resolved("variants") == ["neither"]
+    assert preset_policies("tuned") == ("nominal", "robust", "neither")
+    assert [_shipped_name("robust", k, "tuned") for k in (0, 3)] == ["robust_tuned", "robust_tuned_seed3"]
+    assert parse_config(ReproduceConfig, ["preset=tuned", "variants=[]"]).resolved("variants") == []

@@ -402,16 +402,16 @@ def test_bad_inputs_raise():
 
 # --------------------------------------------------------------------------- AirspaceEnv (lead's env)
 def _airspace():
-    envs = pytest.importorskip("torchrl_suas.envs")
-    if not hasattr(envs, "AirspaceEnv"):  # pragma: no cover
-        pytest.skip("AirspaceEnv not available yet")
-    cfg = envs.ScenarioConfig(n_slots=8, horizon=30, arrival_rate=1.0 / 30.0, min_headway=5.0)
-    return envs.AirspaceEnv(cfg, batch_size=[2], seed=0)
+    from torchrl_suas.envs import AirspaceEnv, ScenarioConfig
+
+    cfg = ScenarioConfig(n_slots=8, horizon=30, arrival_rate=1.0 / 30.0, min_headway=5.0)
+    return AirspaceEnv(cfg, batch_size=[2], seed=0)
 
 
 def _paper_critic(env):
-    models = pytest.importorskip("torchrl_suas.models")
-    return models.make_actor_critic(env, hidden=16).critic
+    from torchrl_suas.models import make_actor_critic
+
+    return make_actor_critic(env, hidden=16).critic
 
 
 def test_airspace_env_specs_and_collector():

@@ -26,14 +26,13 @@ class NoControlPolicy(TensorDictModuleBase):
 class RandomPolicy(TensorDictModuleBase):
     """Uniform random speed changes, from its own seeded generator (reproducible)."""
 
-    def __init__(self, seed: int = 0, n_actions: int = 3, mask_key=MASK_KEY, action_key=ACTION_KEY, device="cpu"):
+    def __init__(self, seed: int = 0, n_actions: int = 3, mask_key=MASK_KEY, action_key=ACTION_KEY):
         super().__init__()
         self.in_keys = [mask_key]
         self.out_keys = [action_key]
         self.n_actions = n_actions
         self._seed = seed
         self._generator: torch.Generator | None = None
-        self._device = torch.device(device)
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         mask = tensordict.get(self.in_keys[0])

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from torchrl_suas.envs import ScenarioConfig
@@ -141,25 +141,5 @@ def save_resolved(cfg, run_dir: Path) -> Path:
     return path
 
 
-def load_resolved(path: Path, schema: type):
-    """Read a ``config.yaml`` written by :func:`save_resolved` back into ``schema``."""
-    try:
-        loaded: DictConfig = OmegaConf.load(path)
-        return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(schema), loaded))
-    except OmegaConfBaseException as err:
-        raise ConfigError(f"{path}: {_first_line(err)}") from None
-
-
 def _first_line(err: Exception) -> str:
     return str(err).strip().splitlines()[0]
-
-
-def register_configs() -> None:
-    """Register every recipe schema in Hydra's ConfigStore (``torchrl_suas/<name>``)."""
-    from hydra.core.config_store import ConfigStore
-
-    from torchrl_suas.recipes.registry import RECIPES
-
-    store = ConfigStore.instance()
-    for name, recipe in RECIPES.items():
-        store.store(group="torchrl_suas", name=name, node=recipe.schema)

@@ -203,7 +203,7 @@ def load_policy(name: str, env: AirspaceEnv, seed: int):
     if name == "no_control":
         return NoControlPolicy(), None
     if name == "random":
-        return RandomPolicy(seed=seed, device=env.device), None
+        return RandomPolicy(seed=seed), None
     from torchrl_suas.recipes.policies import load_actor_critic
 
     model = load_actor_critic(_checkpoint_path(name), env, device=env.device)

@@ -22,6 +22,7 @@ import math
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Optional
 
 from torchrl_suas.analysis.tables import read_episodes_csv, strongest_rows, summarise, write_csv
 from torchrl_suas.evaluation.suite import SUITES
@@ -37,7 +38,14 @@ PRESETS = {
     # the paper's budgets (Section IV): 2e6 agent-transitions per phase, 100 episodes per R, R grid step 0.05
     "paper": dict(seeds=[0, 1, 2], total_agent_transitions=2_000_000, episodes=100, corruption_probs=PAPER_GRID,
                   train={}, train_env={}, eval_env={}),
+    # ours, from docs/training-dynamics.md: the paper preset with c_H = 0.01 in both phases (the
+    # paper's c_H = 0.1 keeps every policy near uniform); nominal, robust and adversarial PPO alone
+    "tuned": dict(seeds=[0, 1, 2, 3, 4], total_agent_transitions=2_000_000, episodes=100, corruption_probs=PAPER_GRID,
+                  train={"entropy_coeff": 0.01}, train_env={}, eval_env={}, variants=["neither"], shipped="_tuned"),
 }
+#: Defaults of the optional preset keys: the ablation variants trained besides ``robust`` and the
+#: suffix of the preset's shipped policy names (``robust`` + ``_tuned`` + ``_seed<k>`` for k > 0).
+PRESET_DEFAULTS = {"variants": ["inv_only", "anchor_only", "neither"], "shipped": ""}
 POLICIES = ("nominal", "robust", "inv_only", "anchor_only", "neither")
 #: The evaluation protocols of ``suite=``: evaluate overrides of the sweep stage.
 SUITE_PROTOCOLS = {
@@ -55,13 +63,14 @@ COST_PER_UNIT = {"train": 1 / 3400, "robust": 1 / 2000, "episode_s": 0.28 / 1000
 class ReproduceConfig(RecipeConfig):
     """Schema of ``reproduce``. Empty / zero fields take the preset's value.
 
-    preset: quick | paper. seeds: training seeds. total_agent_transitions: budget per training.
+    preset: quick | paper | tuned. seeds: training seeds. total_agent_transitions: budget per training.
     episodes, corruption_probs: the evaluation sweep. train: extra overrides of every training stage
     (e.g. ``train.num_envs=32``); train_env: scenario overrides for training only (evaluation always
     uses ``env`` on top of the preset's evaluation scenario: the paper scenario for ``paper``, a 300 s
-    horizon for ``quick``). variants: ablations to train besides ``full``. workers: processes for
-    the phase-2 trainings and the sweep. pretrained: do not train (stages 1-3); sweep the shipped
-    policies of the ``paper`` preset instead (any shipped training seeds; ``seeds`` defaults to [0]),
+    horizon for ``quick``). variants: ablations to train besides ``full`` (default: the preset's;
+    ``tuned`` trains ``neither`` only). workers: processes for the phase-2 trainings and the sweep.
+    pretrained: do not train (stages 1-3); sweep the preset's shipped policies instead (``quick``:
+    the paper's; any shipped training seeds; ``seeds`` defaults to [0]),
     then write the figures and report. suite: the evaluation protocol: ``paper`` (the first-order
     attack from the nominal teacher's critic, greedy actions) or ``strongest`` (``attacks=strongest``,
     greedy and sampled actions, on ``SUITE_GRID`` with ``SUITE_EPISODES`` episodes per R unless
@@ -75,7 +84,7 @@ class ReproduceConfig(RecipeConfig):
     corruption_probs: list = field(default_factory=list)
     train: dict = field(default_factory=dict)
     train_env: dict = field(default_factory=dict)
-    variants: list = field(default_factory=lambda: ["inv_only", "anchor_only", "neither"])
+    variants: Optional[list] = None
     workers: int = 1
     pretrained: bool = False
     suite: str = "paper"
@@ -84,7 +93,7 @@ class ReproduceConfig(RecipeConfig):
     def __post_init__(self):
         super().__post_init__()
         check(self.preset in PRESETS, "preset", f"one of {sorted(PRESETS)}", self.preset)
-        check(all(v in VARIANTS and v != "full" for v in self.variants), "variants",
+        check(all(v in VARIANTS and v != "full" for v in self.resolved("variants")), "variants",
               f"a subset of {[v for v in VARIANTS if v != 'full']}", self.variants)
         check(self.total_agent_transitions >= 0, "total_agent_transitions", ">= 0 (0: the preset's)",
               self.total_agent_transitions)
@@ -94,7 +103,7 @@ class ReproduceConfig(RecipeConfig):
         if self.pretrained and not self.seeds:
             self.seeds = [0]
         if self.pretrained:
-            shipped = shipped_seeds()
+            shipped = shipped_seeds(self.preset)
             check(set(int(s) for s in self.resolved("seeds")) <= set(shipped), "seeds",
                   f"shipped training seeds {shipped} with pretrained=true", self.seeds)
 
@@ -102,6 +111,8 @@ class ReproduceConfig(RecipeConfig):
         """A field's value, or the preset's when the field is empty / zero (the suite's grid for
         ``corruption_probs`` with ``suite=strongest``)."""
         value = getattr(self, name)
+        if name == "variants":  # None: the preset's; [] trains no ablation variant
+            return list(value if value is not None else PRESETS[self.preset].get(name, PRESET_DEFAULTS[name]))
         if not value and self.suite == "strongest" and name in ("corruption_probs", "episodes"):
             return list(SUITE_GRID) if name == "corruption_probs" else SUITE_EPISODES
         return value if value else PRESETS[self.preset][name]
@@ -118,8 +129,8 @@ def stage_plan(cfg, seeds, given=(), policies: tuple[str, ...] = POLICIES) -> di
 
     budget = cfg.resolved("total_agent_transitions")
     horizon = {**PRESETS[cfg.preset]["eval_env"], **cfg.env}.get("horizon", ScenarioConfig.horizon)
-    phase2 = [name for name in ("robust", *cfg.variants) if name not in given]
-    evaluated = [p for p in ("nominal", "robust", *cfg.variants) if p in policies]
+    phase2 = [name for name in ("robust", *cfg.resolved("variants")) if name not in given]
+    evaluated = [p for p in ("nominal", "robust", *cfg.resolved("variants")) if p in policies]
     plan = {}
     for seed in seeds:
         if "nominal" not in given:
@@ -152,7 +163,7 @@ def run_seed(cfg, root: Path, seed: int, given: dict[str, str] | None = None,
         checkpoints["nominal"] = records[-1]["result"]["checkpoint"]
     teacher = checkpoints["nominal"]
     jobs = {name: {"teacher": teacher, **VARIANTS["full" if name == "robust" else name]}
-            for name in ["robust", *cfg.variants] if name not in checkpoints}
+            for name in ["robust", *cfg.resolved("variants")] if name not in checkpoints}
     for name, rec in _phase2_stages(cfg, folder, seed, jobs, common, progress).items():
         records.append(rec)
         checkpoints[name] = rec["result"]["checkpoint"]
@@ -195,25 +206,34 @@ def _phase2_stages(cfg, folder: Path, seed: int, jobs: dict, common: dict, progr
     return records
 
 
-def _shipped_name(policy: str, seed: int) -> str:
-    return policy if seed == 0 else f"{policy}_seed{seed}"
+def _shipped_name(policy: str, seed: int, preset: str = "paper") -> str:
+    """``robust``, ``robust_seed1`` (paper preset); ``robust_tuned``, ``robust_tuned_seed1`` (tuned)."""
+    base = policy + PRESETS[preset].get("shipped", PRESET_DEFAULTS["shipped"])
+    return base if seed == 0 else f"{base}_seed{seed}"
 
 
-def shipped_seeds() -> list[int]:
-    """Training seeds of which all five policies of the ``paper`` preset are shipped."""
+def preset_policies(preset: str) -> tuple[str, ...]:
+    """The policies a preset trains: nominal, robust and its variants."""
+    return ("nominal", "robust", *PRESETS[preset].get("variants", PRESET_DEFAULTS["variants"]))
+
+
+def shipped_seeds(preset: str = "paper") -> list[int]:
+    """Training seeds of which every policy of ``preset`` is shipped (``quick`` uses the paper's)."""
     from torchrl_suas.pretrained import available
 
     names = set(available())
-    candidates = {0} | {int(n.rsplit("_seed", 1)[1]) for n in names if n.startswith("nominal_seed")}
-    return sorted(k for k in candidates if all(_shipped_name(p, k) in names for p in POLICIES))
+    nominal = _shipped_name("nominal", 0, preset)
+    candidates = {0} | {int(n.rsplit("_seed", 1)[1]) for n in names if n.startswith(f"{nominal}_seed")}
+    return sorted(k for k in candidates if all(_shipped_name(p, k, preset) in names for p in preset_policies(preset)))
 
 
 def shipped_policies(cfg, seed: int = 0) -> dict[str, str]:
-    """Policy name -> shipped checkpoint of the ``paper`` preset for training ``seed``
+    """Policy name -> shipped checkpoint of the preset's policies for training ``seed``
     (``pretrained=true``: stages 1-3 are not run; the sweep, figures and report use these)."""
     from torchrl_suas.pretrained import shipped_path
 
-    return {name: str(shipped_path(_shipped_name(name, seed))) for name in ("nominal", "robust", *cfg.variants)}
+    return {name: str(shipped_path(_shipped_name(name, seed, cfg.preset)))
+            for name in ("nominal", "robust", *cfg.resolved("variants"))}
 
 
 def run(cfg: ReproduceConfig) -> dict:
