@@ -206,6 +206,36 @@ def test_missing_teacher_or_keys_are_clear_errors():
         loss(td)
 
 
+def test_the_observation_key_follows_the_actor():
+    # the actor reads the root "observation": with only the clean/adversarial keys set, the loss
+    # takes the actor's key instead of the default ("agents", "observation") and L_inv is not 0
+    loss = RobustClipPPOLoss(categorical_actor(W), critic(2), categorical_actor(W_TEACHER))
+    assert loss.tensor_keys.observation == OBS
+    loss.set_keys(observation_clean=CLEAN, observation_adv=ADV)
+    out = loss(batch(CLEAN_OBS, ADV_OBS))
+    assert float(out["kl_inv"]) == pytest.approx(float(kl_by_hand(CLEAN_OBS @ W.T, ADV_OBS @ W.T).mean()), rel=1e-5)
+    with pytest.raises(ValueError, match=r"observation='pixels' is not among the actor's in_keys"):
+        loss.set_keys(observation="pixels")
+
+
+def test_an_actor_without_an_observation_like_key_is_refused():
+    lin = nn.Linear(2, 3, bias=False)
+    actor = ProbabilisticActor(TensorDictModule(lin, in_keys=["state"], out_keys=["logits"]), in_keys=["logits"],
+                               distribution_class=torch.distributions.Categorical, return_log_prob=True)
+    with pytest.raises(ValueError, match=r"observation key .* is not among the actor's in_keys"):
+        RobustClipPPOLoss(actor, critic(2), None, lambda_anchor=0.0)
+
+
+@pytest.mark.parametrize("missing", [CLEAN, ADV])
+def test_missing_clean_or_adversarial_observation_names_the_key_and_the_transform(missing):
+    loss = make_loss()
+    td = batch(CLEAN_OBS, ADV_OBS).exclude(missing)
+    td.set("corrupted", torch.tensor([True, False, True]))
+    loss.set_keys(corrupted="corrupted")
+    with pytest.raises(KeyError, match=f"'{missing}' is not in the batch; GPSSpoofTransform writes it"):
+        loss(td)
+
+
 def test_robust_loss_on_vmas_with_gps_spoof_transform():
     """The README example: GPSSpoofTransform on VMAS navigation, then RobustClipPPOLoss on its data."""
     vmas = pytest.importorskip("torchrl.envs.libs.vmas")

@@ -53,7 +53,10 @@ class RobustClipPPOLoss(ClipPPOLoss):
 
     Keys (``set_keys``): ``observation`` (what the actor reads, the observed ``tilde S``),
     ``observation_clean`` (``S``), ``observation_adv`` (``Xi``) and ``corrupted`` (the per-agent flag),
-    defaulting to the keys ``GPSSpoofTransform`` writes, plus every ``ClipPPOLoss`` key.
+    defaulting to the keys ``GPSSpoofTransform`` writes, plus every ``ClipPPOLoss`` key. When the
+    default ``observation`` key is not one the actor reads, the actor's single observation-like
+    ``in_key`` is taken; an ``observation`` key the actor does not read is refused (the clean and
+    adversarial observations would be put where the actor never looks, and ``L_inv`` would be 0).
 
     Cost: the observed observation is ``Xi`` where ``corrupted`` and ``S`` elsewhere, so the PPO term's
     distribution ``pi(.|tilde S)`` already is one side of ``L_inv`` on every row. For categorical
@@ -85,10 +88,41 @@ class RobustClipPPOLoss(ClipPPOLoss):
         if teacher_actor is None and float(lambda_anchor) > 0:
             raise ValueError("teacher_actor: required when lambda_anchor > 0 (eq:anchor_kl needs pi_theta_bar)")
         super().__init__(actor_network, critic_network, **kwargs)
+        self._follow_actor_observation()
         self.register_buffer("lambda_inv", torch.tensor(float(lambda_inv)))
         self.register_buffer("lambda_anchor", torch.tensor(float(lambda_anchor)))
         self.inv_grad_through_clean = inv_grad_through_clean
         self._init_teacher(teacher_actor)
+
+    def _actor_in_keys(self) -> list:
+        return [k if isinstance(k, tuple) else (k,) for k in self.actor_network.in_keys]
+
+    def _follow_actor_observation(self) -> None:
+        """Point ``observation`` at what the actor reads (see the class doc), or refuse."""
+        key = self.tensor_keys.observation
+        in_keys = self._actor_in_keys()
+        if (key if isinstance(key, tuple) else (key,)) in in_keys:
+            return
+        candidates = [k for k in in_keys if "obs" in str(k[-1])]
+        if len(candidates) != 1:
+            raise ValueError(f"RobustClipPPOLoss: the observation key {key!r} is not among the actor's in_keys "
+                             f"{self.actor_network.in_keys}; call loss.set_keys(observation=<the key the actor reads>)")
+        super().set_keys(observation=candidates[0] if len(candidates[0]) > 1 else candidates[0][0])
+
+    def set_keys(self, **kwargs) -> None:
+        super().set_keys(**kwargs)
+        if "observation" in kwargs and hasattr(self, "actor_network"):
+            key = kwargs["observation"]
+            if (key if isinstance(key, tuple) else (key,)) not in self._actor_in_keys():
+                raise ValueError(f"RobustClipPPOLoss: observation={key!r} is not among the actor's in_keys "
+                                 f"{self.actor_network.in_keys}: L_inv would compare observations the actor never reads")
+
+    def _batch_entry(self, tensordict: TensorDictBase, key: NestedKey) -> torch.Tensor:
+        value = tensordict.get(key, None)
+        if value is None:
+            raise KeyError(f"RobustClipPPOLoss: {key!r} is not in the batch; GPSSpoofTransform writes it "
+                           "(loss.set_keys(observation_clean=..., observation_adv=...) names other keys)")
+        return value
 
     def _init_teacher(self, teacher_actor) -> None:
         """Hold the teacher's weights as buffers and its module as an unregistered meta shell."""
@@ -117,9 +151,7 @@ class RobustClipPPOLoss(ClipPPOLoss):
         """The actor's (or teacher's) action distribution with the observation read from ``obs_key``."""
         module = self._teacher_shell if teacher else self.actor_network
         params = self._teacher_params() if teacher else self.actor_network_params
-        obs = tensordict.get(obs_key, None)
-        if obs is None:
-            raise KeyError(f"RobustClipPPOLoss: {obs_key!r} not in the batch (is GPSSpoofTransform on the env?)")
+        obs = self._batch_entry(tensordict, obs_key)
         td = tensordict.select(*module.in_keys, strict=False).clone(False)
         td.set(self.tensor_keys.observation, obs)
         with params.to_module(module):
@@ -147,7 +179,8 @@ class RobustClipPPOLoss(ClipPPOLoss):
         corrupted = tensordict.get(keys.corrupted, None)
         if not isinstance(observed, (D.Categorical, D.OneHotCategorical)) or corrupted is None:
             return self._dist_at(tensordict, keys.observation_clean), self._dist_at(tensordict, keys.observation_adv)
-        clean_obs, adv_obs = tensordict.get(keys.observation_clean), tensordict.get(keys.observation_adv)
+        clean_obs = self._batch_entry(tensordict, keys.observation_clean)
+        adv_obs = self._batch_entry(tensordict, keys.observation_adv)
         flag = corrupted.reshape(observed.batch_shape)
         flag_obs = flag.reshape(*flag.shape, *([1] * (clean_obs.ndim - flag.ndim)))
         td = tensordict.select(*self.actor_network.in_keys, strict=False).clone(False)
