@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from torchrl_suas.recipes import report
-from torchrl_suas.recipes.common import finish_run, prepare_run
+from torchrl_suas.recipes.common import owned_run
 from torchrl_suas.recipes.reproduce import ReproduceConfig, run_seed, stage_plan
 from torchrl_suas.recipes.stages import PipelineProgress
 from torchrl_suas.recipes.train import resolve_checkpoint
@@ -38,11 +38,8 @@ class AblateConfig(ReproduceConfig):
 def run(cfg: AblateConfig) -> dict:
     if not cfg.run_dir:
         cfg.run_dir = str(Path("outputs") / f"ablate-{cfg.preset}")
-    root = prepare_run(cfg, "ablate", continues=True)
-    try:
+    with owned_run(cfg, "ablate", continues=True) as root:
         return _ablate(cfg, root)
-    finally:
-        finish_run(root, "ablate")
 
 
 def _ablate(cfg: AblateConfig, root: Path) -> dict:

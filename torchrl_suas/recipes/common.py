@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Iterator
 
 import torch
 
@@ -26,6 +28,16 @@ def finish_run(run_dir: Path, recipe: str) -> None:
     """Release the run folder and say where the run's outputs are."""
     release_run_dir(run_dir)
     print(f"{recipe}: run folder {run_dir}")
+
+
+@contextmanager
+def owned_run(cfg: RecipeConfig, recipe: str, continues: bool = False) -> Iterator[Path]:
+    """:func:`prepare_run` ... :func:`finish_run` around a recipe's work."""
+    run_dir = prepare_run(cfg, recipe, continues=continues)
+    try:
+        yield run_dir
+    finally:
+        finish_run(run_dir, recipe)
 
 
 def make_logger(cfg: LoggerConfig, run_dir: Path, exp_name: str):

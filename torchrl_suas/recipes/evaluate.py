@@ -57,7 +57,7 @@ from torchrl_suas.envs import AirspaceEnv, NoControlPolicy, RandomPolicy
 from torchrl_suas.envs.metrics import METRIC_NAMES
 from torchrl_suas.evaluation.suite import AttackSpec, legacy_entry, parse_suite
 from torchrl_suas.models.compact import ActiveAgentsPolicy
-from torchrl_suas.recipes.common import finish_run, prepare_run
+from torchrl_suas.recipes.common import owned_run
 from torchrl_suas.recipes.config import ConfigError, RecipeConfig, check
 
 BASELINES = ("no_control", "random")
@@ -384,11 +384,8 @@ def _efficiency(cfg: EvalConfig, summary: list[dict]) -> None:
 
 def run(cfg: EvalConfig) -> dict:
     tasks = _tasks(cfg)
-    run_dir = prepare_run(cfg, "evaluate")
-    try:
+    with owned_run(cfg, "evaluate") as run_dir:
         return _run_in(cfg, tasks, run_dir)
-    finally:
-        finish_run(run_dir, "evaluate")
 
 
 def _run_in(cfg: EvalConfig, tasks: list[tuple], run_dir: Path) -> dict:

@@ -26,7 +26,7 @@ from typing import Optional
 
 from torchrl_suas.analysis.tables import read_episodes_csv, strongest_rows, summarise, write_csv
 from torchrl_suas.evaluation.suite import SUITES
-from torchrl_suas.recipes.common import finish_run, prepare_run
+from torchrl_suas.recipes.common import owned_run
 from torchrl_suas.recipes.config import RecipeConfig, check, to_yaml
 from torchrl_suas.recipes.evaluate import PAPER_GRID, SUITE_EPISODES, SUITE_GRID
 from torchrl_suas.recipes.pipeline import VARIANTS, evaluation_stage, training_stage
@@ -239,11 +239,8 @@ def shipped_policies(cfg, seed: int = 0) -> dict[str, str]:
 def run(cfg: ReproduceConfig) -> dict:
     if not cfg.run_dir:  # a fixed folder, so that the same command continues an interrupted run
         cfg.run_dir = str(Path("outputs") / f"reproduce-{cfg.preset}{'-pretrained' if cfg.pretrained else ''}")
-    root = prepare_run(cfg, "reproduce", continues=True)
-    try:
+    with owned_run(cfg, "reproduce", continues=True) as root:
         return _reproduce(cfg, root)
-    finally:
-        finish_run(root, "reproduce")
 
 
 def _reproduce(cfg: ReproduceConfig, root: Path) -> dict:
