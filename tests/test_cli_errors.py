@@ -120,3 +120,37 @@ def test_two_default_folders_in_the_same_second_are_distinct(tmp_path, monkeypat
 def test_robust_accepts_a_shipped_teacher_name():
     cfg = parse_config(RobustConfig, ["teacher=nominal"])
     assert cfg.teacher_path() == shipped_path("nominal")
+
+
+def test_a_lock_left_by_a_dead_process_is_taken_over_with_a_warning(tmp_path):
+    import json
+    import socket
+
+    from torchrl_suas.recipes.run_folder import OWNER_NAME, claim_run_dir, release_run_dir
+
+    folder = tmp_path / "run"
+    folder.mkdir()
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    (folder / OWNER_NAME).write_text(json.dumps({"pid": int(dead.stdout), "host": socket.gethostname()}))
+    with pytest.warns(UserWarning, match=f"taking over the lock of PID {int(dead.stdout)}, which is gone"):
+        claim_run_dir(str(folder), "reproduce", continues=True)
+    assert json.loads((folder / OWNER_NAME).read_text())["pid"] == os.getpid()
+    release_run_dir(folder)
+
+
+def test_train_says_where_its_run_folder_is(runs, capsys):
+    capsys.readouterr()  # what the fixture's runs printed
+    assert main(["train", f"run_dir={runs / 'printed'}", *TINY, "max_iterations=1"]) == 0
+    assert f"train: run folder {runs / 'printed'}" in capsys.readouterr().out
+
+
+def test_a_finished_stage_whose_checkpoint_has_another_budget_is_rerun(runs):
+    from torchrl_suas.recipes.pipeline import _checkpoint_matches
+    from torchrl_suas.recipes.train import TrainConfig
+
+    final = runs / "base" / "checkpoints" / "final.pt"
+    same = parse_config(TrainConfig, [*TINY, "max_iterations=4", "checkpoint_every=2"])
+    assert _checkpoint_matches(final, same) is None
+    other = parse_config(TrainConfig, [*TINY, "total_agent_transitions=5000000"])
+    assert "total_agent_transitions" in _checkpoint_matches(final, other)
+    assert "missing" in _checkpoint_matches(runs / "nowhere.pt", same)
