@@ -647,7 +647,7 @@ def _free_name(path: Path) -> Path:
 
 
 def _start_fork(run_dir: Path, parent: Path, ckpt_path: Path, payload: dict) -> None:
-    """Record the fork's parent (None: a checkpoint outside a run folder) and copy its logs up to the checkpoint."""
+    """Record the fork's parent folder and checkpoint, and copy the parent's logs (if any) up to the checkpoint."""
     counters = payload["state"]["counters"]
     if parent is not None and (parent / "logs").is_dir() and not (run_dir / "logs").exists():
         shutil.copytree(parent / "logs", run_dir / "logs")
