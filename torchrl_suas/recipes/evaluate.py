@@ -362,6 +362,9 @@ def _evaluate_all(cfg: EvalConfig, tasks: list[tuple], bar, sink: Callable[[list
             process.terminate()
         pool.shutdown(wait=False, cancel_futures=True)
         raise Interrupted(finished(), len(done), len(tasks)) from None
+    except BaseException:  # a failed rollout: the pending ones are not run
+        pool.shutdown(cancel_futures=True)
+        raise
     pool.shutdown()
     return finished()
 
@@ -380,6 +383,11 @@ def _efficiency(cfg: EvalConfig, summary: list[dict]) -> None:
     for s in summary:
         ref = base.get(round(s["R"], 6), math.nan)
         s["completed_fraction"] = s["completed_flights_mean"] / ref if ref else math.nan
+
+
+def _write_episodes(run_dir: Path, rows: list[dict]) -> None:
+    """``episodes.csv``: the :data:`EPISODE_COLUMNS` first, then every other metric of the env."""
+    write_csv(run_dir / "episodes.csv", rows, [*EPISODE_COLUMNS, *(k for k in METRIC_NAMES if k not in EPISODE_COLUMNS)])
 
 
 def run(cfg: EvalConfig) -> dict:
@@ -403,8 +411,7 @@ def _run_in(cfg: EvalConfig, tasks: list[tuple], run_dir: Path) -> dict:
         try:
             rows = _evaluate_all(cfg, tasks, bar, sink)
         except Interrupted as stop:
-            metric_columns = [k for k in METRIC_NAMES if k not in EPISODE_COLUMNS]
-            write_csv(run_dir / "episodes.csv", stop.rows, [*EPISODE_COLUMNS, *metric_columns])
+            _write_episodes(run_dir, stop.rows)
             partial.unlink(missing_ok=True)
             print(f"evaluate: interrupted; kept the {stop.done} of {stop.total} rollouts that had finished "
                   f"({len(stop.rows)} episode rows) in {run_dir / 'episodes.csv'}", file=sys.stderr)
@@ -414,8 +421,7 @@ def _run_in(cfg: EvalConfig, tasks: list[tuple], run_dir: Path) -> dict:
         cells = rows + (chosen if len(cfg.attacks) > 1 else [])
         summary = summarise(cells, ci=True, reps=cfg.bootstrap_reps)
         _efficiency(cfg, summary)
-    metric_columns = [k for k in METRIC_NAMES if k not in EPISODE_COLUMNS]
-    write_csv(run_dir / "episodes.csv", rows, [*EPISODE_COLUMNS, *metric_columns])
+    _write_episodes(run_dir, rows)
     (run_dir / "episodes.json").write_text(json.dumps(rows, indent=1))
     partial.unlink(missing_ok=True)
     write_csv(run_dir / "strongest.csv", table, STRONGEST_COLUMNS)

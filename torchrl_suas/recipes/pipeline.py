@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from torchrl_suas.recipes.config import parse_config, to_dict
+from torchrl_suas.recipes.config import one_line, parse_config, to_dict
 from torchrl_suas.recipes.run_folder import holds_run
 from torchrl_suas.recipes.stages import run_stage
 
@@ -84,7 +84,7 @@ def _checkpoint_matches(path: Path, cfg) -> str | None:
     try:
         state = load_checkpoint(path)["state"]
     except CheckpointError as err:
-        return str(err).splitlines()[0]
+        return one_line(err)
     budget = state.get("config", {}).get("total_agent_transitions")
     done = state.get("counters", {}).get("agent_transitions", 0)
     if budget != cfg.total_agent_transitions or done < cfg.total_agent_transitions and not cfg.max_iterations:

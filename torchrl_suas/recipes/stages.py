@@ -103,10 +103,12 @@ def completed(folder: Path, spec: dict, schema: type | None = None) -> dict | No
     default (:func:`~torchrl_suas.recipes.config.with_added_defaults`).
     """
     record = read_record(folder)
-    if record is None:
-        return None
+    return record if record is not None and _matches(record, spec, schema) else None
+
+
+def _matches(record: dict, spec: dict, schema: type | None) -> bool:
     found = _recorded_fingerprint(record, spec, schema)
-    return record if found is not None and spec_hash(found) == spec_hash(fingerprint(spec)) else None
+    return found is not None and spec_hash(found) == spec_hash(fingerprint(spec))
 
 
 class PipelineProgress:
@@ -156,15 +158,17 @@ def run_stage(name: str, folder: Path, spec: dict, fn: Callable[[], dict], log=p
     for ``schema``) and ``verify(record)`` finds its outputs consistent (it returns a reason if not);
     returns its record. A record that does not match is reported with every differing key."""
     folder = Path(folder)
-    record = completed(folder, spec, schema)
+    requested = fingerprint(spec)
+    old = read_record(folder)
+    record = old if old is not None and _matches(old, spec, schema) else None
     reason = verify(record) if record is not None and verify is not None else None
     if reason is not None:
         log(f"[{name}] recorded outputs do not match the record ({reason}): running it again")
         record = None
-    elif record is None and (old := read_record(folder)) is not None:
+    elif record is None and old is not None:
         found = _recorded_fingerprint(old, spec, schema) or {}
         log(f"[{name}] the recorded config differs; running it again:\n  "
-            + "\n  ".join(differences(found, fingerprint(spec)) or ["(an unreadable record)"]))
+            + "\n  ".join(differences(found, requested) or ["(an unreadable record)"]))
     if record is not None:
         log(f"[{name}] up to date (skipped; {record['wall_s']:.0f} s when it ran)")
         if progress is not None:
@@ -175,8 +179,7 @@ def run_stage(name: str, folder: Path, spec: dict, fn: Callable[[], dict], log=p
         progress.started(name)
     start = time.perf_counter()
     result = fn()
-    record = {"stage": name, "hash": spec_hash(fingerprint(spec)), "spec": spec, "fingerprint": fingerprint(spec),
-              "result": result,
+    record = {"stage": name, "hash": spec_hash(requested), "spec": spec, "fingerprint": requested, "result": result,
               "wall_s": time.perf_counter() - start, "finished": time.strftime("%Y-%m-%d %H:%M:%S")}
     write_json_atomic(folder / MARKER, record)
     log(f"[{name}] done in {record['wall_s']:.0f} s")
