@@ -19,7 +19,7 @@ import torch
 
 from torchrl_suas.recipes import robust as robust_recipe
 from torchrl_suas.recipes import train as train_recipe
-from torchrl_suas.recipes.config import parse_config
+from torchrl_suas.runs.config import parse_config
 
 
 def timed(schema, runner, overrides: list[str]) -> tuple[float, dict]:

@@ -18,7 +18,7 @@ import time
 import torch
 
 from torchrl_suas.evaluation.suite import SUITES
-from torchrl_suas.recipes.config import parse_config
+from torchrl_suas.runs.config import parse_config
 from torchrl_suas.recipes.evaluate import SUITE_EPISODES, SUITE_GRID, EvalConfig, evaluate_chunk, rollout_chunks
 
 

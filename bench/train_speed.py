@@ -16,7 +16,7 @@ ramp-up at the start of each episode is represented in proportion) and prints:
 With ``--eval-episodes K`` it also runs K episodes of the paper scenario (1000 steps, one airspace
 each, seed ``--eval-seed``) for the no-control baseline, the initial (untrained) policy and the
 trained policy (greedy and sampled), loading the trained policy with
-:func:`torchrl_suas.recipes.policies.load_actor_critic`, and prints NMAC events per episode.
+:func:`torchrl_suas.models.loading.load_actor_critic`, and prints NMAC events per episode.
 """
 
 from __future__ import annotations
@@ -30,9 +30,9 @@ import torch
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from torchrl_suas.envs import AirspaceEnv, NoControlPolicy, ScenarioConfig
-from torchrl_suas.recipes.config import parse_config
-from torchrl_suas.recipes.policies import load_actor_critic
-from torchrl_suas.recipes.train import TrainConfig, make_model, train
+from torchrl_suas.runs.config import parse_config
+from torchrl_suas.models.loading import load_actor_critic
+from torchrl_suas.training import TrainConfig, make_model, train
 
 PAPER_BUDGET = 2_000_000
 

@@ -1,4 +1,4 @@
-"""Tests of torchrl_suas.recipes.checkpoint: atomic save, checked load, RNG capture."""
+"""Tests of torchrl_suas.io.checkpoint: atomic save, checked load, RNG capture."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ import pytest
 import torch
 from torchrl.data import Binary, Categorical, Composite, Unbounded
 
-import torchrl_suas.recipes.checkpoint as ckpt
+import torchrl_suas.io.checkpoint as ckpt
 from torchrl_suas.models import make_actor_critic
-from torchrl_suas.recipes.checkpoint import (
+from torchrl_suas.io.checkpoint import (
     CheckpointError,
     get_rng_state,
     load_checkpoint,

@@ -13,8 +13,8 @@ import torch
 
 from torchrl_suas.cli import main
 from torchrl_suas.pretrained import shipped_path
-from torchrl_suas.recipes.config import parse_config
-from torchrl_suas.recipes.robust import RobustConfig
+from torchrl_suas.runs.config import parse_config
+from torchrl_suas.training import RobustConfig
 
 TINY = ["num_envs=2", "rollout_steps=20", "env.horizon=40", "env.n_slots=8", "env.min_headway=2",
         "env.arrival_rate=0.3", "epochs=1", "minibatch_size=64", "model.hidden=16", "model.heads=2",
@@ -92,7 +92,7 @@ def test_bad_input_is_one_line_exit_2_and_touches_nothing(runs, tmp_path, monkey
 def test_a_folder_in_use_is_refused_naming_the_owner(runs, tmp_path, monkeypatch, capsys):
     folder = tmp_path / "busy"
     holder = subprocess.Popen([sys.executable, "-c", (
-        "import sys, time; from torchrl_suas.recipes.run_folder import claim_run_dir; "
+        "import sys, time; from torchrl_suas.runs.run_folder import claim_run_dir; "
         f"claim_run_dir({str(folder)!r}, 'train'); print('ready', flush=True); time.sleep(60)")],
         stdout=subprocess.PIPE, text=True)
     try:
@@ -109,7 +109,7 @@ def test_a_folder_in_use_is_refused_naming_the_owner(runs, tmp_path, monkeypatch
 
 
 def test_two_default_folders_in_the_same_second_are_distinct(tmp_path, monkeypatch):
-    from torchrl_suas.recipes.run_folder import claim_run_dir, release_run_dir
+    from torchrl_suas.runs.run_folder import claim_run_dir, release_run_dir
 
     monkeypatch.chdir(tmp_path)
     first, second = claim_run_dir("", "evaluate"), claim_run_dir("", "evaluate")
@@ -126,7 +126,7 @@ def test_a_lock_left_by_a_dead_process_is_taken_over_with_a_warning(tmp_path):
     import json
     import socket
 
-    from torchrl_suas.recipes.run_folder import OWNER_NAME, claim_run_dir, release_run_dir
+    from torchrl_suas.runs.run_folder import OWNER_NAME, claim_run_dir, release_run_dir
 
     folder = tmp_path / "run"
     folder.mkdir()
@@ -146,7 +146,7 @@ def test_train_says_where_its_run_folder_is(runs, capsys):
 
 def test_a_finished_stage_whose_checkpoint_has_another_budget_is_rerun(runs):
     from torchrl_suas.recipes.pipeline import _checkpoint_matches
-    from torchrl_suas.recipes.train import TrainConfig
+    from torchrl_suas.training import TrainConfig
 
     final = runs / "base" / "checkpoints" / "final.pt"
     same = parse_config(TrainConfig, [*TINY, "max_iterations=4", "checkpoint_every=2"])

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from torchrl_suas.cli import main
-from torchrl_suas.recipes.config import ConfigError, parse_config
+from torchrl_suas.runs.config import ConfigError, parse_config
 from torchrl_suas.recipes.evaluate import EvalConfig, run, summarise
 
 

@@ -5,7 +5,7 @@ import torch
 
 from torchrl_suas.envs import AirspaceEnv
 from torchrl_suas.pretrained import REFERENCE_BATCH, available, greedy_actions, info
-from torchrl_suas.recipes.policies import load_actor_critic
+from torchrl_suas.models.loading import load_actor_critic
 
 SHIPPED = sorted(available())
 

@@ -5,9 +5,10 @@ import json
 
 import pytest
 
-from torchrl_suas.recipes.config import parse_config
-from torchrl_suas.recipes.reproduce import POLICIES, ReproduceConfig, run
-from torchrl_suas.recipes.stages import completed
+from torchrl_suas.runs.config import parse_config
+from torchrl_suas.experiments.reproduction import POLICIES
+from torchrl_suas.recipes.reproduce import ReproduceConfig, run
+from torchrl_suas.runs.stages import completed
 
 
 def test_quick_reproduction_and_restart(tmp_path):
@@ -49,7 +50,7 @@ def test_quick_reproduction_and_restart(tmp_path):
 
 
 def test_stage_plan_of_the_paper_preset_by_hand():
-    from torchrl_suas.recipes.reproduce import stage_plan
+    from torchrl_suas.experiments.reproduction import stage_plan
 
     plan = stage_plan(parse_config(ReproduceConfig, ["preset=paper"]), [0, 1])
     assert list(plan)[:6] == ["seed0/nominal", "seed0/robust", "seed0/inv_only", "seed0/anchor_only",
@@ -61,7 +62,7 @@ def test_stage_plan_of_the_paper_preset_by_hand():
 
 
 def test_pipeline_progress_counts_stages_and_drops_skipped_ones(tmp_path):
-    from torchrl_suas.recipes.stages import PipelineProgress, run_stage
+    from torchrl_suas.runs.stages import PipelineProgress, run_stage
 
     progress = PipelineProgress({"a": 10.0, "b": 30.0}, enabled=False)
     run_stage("a", tmp_path / "a", {"x": 1}, lambda: {}, log=lambda m: None, progress=progress)
@@ -122,7 +123,7 @@ def test_reproduce_from_the_shipped_policies_trains_nothing(tmp_path):
 
 
 def test_reproduce_from_the_shipped_policies_of_two_seeds(tmp_path):
-    from torchrl_suas.recipes.reproduce import shipped_seeds
+    from torchrl_suas.experiments.reproduction import shipped_seeds
 
     assert shipped_seeds() == [0, 1, 2]
     cfg = parse_config(ReproduceConfig, ["preset=quick", "pretrained=true", "seeds=[0,1]", f"run_dir={tmp_path}",
@@ -176,7 +177,7 @@ def test_reproduce_strongest_suite_across_shipped_seeds(tmp_path):
 
 
 def test_stage_fingerprints_consumed_checkpoints_by_content(tmp_path):
-    from torchrl_suas.recipes.stages import completed, run_stage
+    from torchrl_suas.runs.stages import completed, run_stage
 
     a = tmp_path / "a"
     (a / "teacher").mkdir(parents=True)
@@ -204,8 +205,8 @@ def test_stage_fingerprints_consumed_checkpoints_by_content(tmp_path):
 
 
 def test_the_tuned_preset_beside_the_paper_preset():
-    from torchrl_suas.recipes.reproduce import PRESETS, _shipped_name, preset_policies
-    from torchrl_suas.recipes.train import TrainConfig
+    from torchrl_suas.experiments.reproduction import PRESETS, _shipped_name, preset_policies
+    from torchrl_suas.training import TrainConfig
 
     paper = parse_config(ReproduceConfig, ["preset=paper"])
     assert PRESETS["paper"]["train"] == {} and TrainConfig.entropy_coeff == 0.1  # the paper's values

@@ -1,4 +1,4 @@
-"""Tests of the phase-1 PPO recipe (torchrl_suas.recipes.train) and checkpoint loading (policies)."""
+"""Tests of the phase-1 PPO recipe (torchrl_suas.recipes.train, torchrl_suas.training) and checkpoint loading."""
 
 from __future__ import annotations
 
@@ -14,11 +14,12 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from torchrl_suas.envs import AirspaceEnv, Route, RouteNetwork
 from torchrl_suas.models import ACTION_KEY
-from torchrl_suas.recipes.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
-from torchrl_suas.recipes.config import ConfigError, parse_config
-from torchrl_suas.recipes.policies import load_actor_critic
-from torchrl_suas.recipes.train import (
-    MASK_KEY,
+from torchrl_suas.io.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from torchrl_suas.runs.config import ConfigError, parse_config
+from torchrl_suas.models.loading import load_actor_critic
+from torchrl_suas.envs.keys import MASK_KEY
+from torchrl_suas.recipes.train import run
+from torchrl_suas.training import (
     TrainConfig,
     TrainHook,
     collector_policy,
@@ -31,7 +32,6 @@ from torchrl_suas.recipes.train import (
     make_value_norm,
     ppo_update,
     prepare_batch,
-    run,
     start_episode,
     train,
 )

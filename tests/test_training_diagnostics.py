@@ -10,10 +10,11 @@ import pytest
 import torch
 from tensordict import TensorDict
 
-from torchrl_suas.recipes.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
-from torchrl_suas.recipes.config import ConfigError, parse_config, with_added_defaults
-from torchrl_suas.recipes.stages import MARKER, completed, spec_hash
-from torchrl_suas.recipes.train import TrainConfig, make_env, make_loss, make_model, make_optimizer, ppo_update, run
+from torchrl_suas.io.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from torchrl_suas.runs.config import ConfigError, parse_config, with_added_defaults
+from torchrl_suas.runs.stages import MARKER, completed, spec_hash
+from torchrl_suas.recipes.train import run
+from torchrl_suas.training import TrainConfig, make_env, make_loss, make_model, make_optimizer, ppo_update
 from torchrl_suas.training import entropy_coeff_at, policy_statistics, term_gradient_norms
 
 TINY = ["num_envs=2", "rollout_steps=20", "env.horizon=40", "env.n_slots=8", "env.min_headway=2",

@@ -26,7 +26,7 @@ from pathlib import Path
 
 from torchrl_suas.analysis.tables import read_episodes_csv, summarise, write_csv
 from torchrl_suas.recipes import evaluate
-from torchrl_suas.recipes.config import ConfigError, parse_config
+from torchrl_suas.runs.config import ConfigError, parse_config
 
 #: Logged scalars reported per checkpoint (the value logged at the checkpoint's agent-transition count).
 LOGGED = {
@@ -66,7 +66,7 @@ def _at(series: list[tuple[float, float]], step: float, window: int = 5) -> floa
 
 def checkpoints(run_dir: Path) -> list[tuple[int, Path]]:
     """``(iteration, path)`` of the periodic checkpoints and the final one, in training order."""
-    from torchrl_suas.recipes.checkpoint import load_checkpoint
+    from torchrl_suas.io.checkpoint import load_checkpoint
 
     found = sorted((int(m.group(1)), p) for p in Path(run_dir, "checkpoints").glob("iter_*.pt")
                    if (m := re.match(r"iter_(\d+)\.pt$", p.name)))

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import sys
 
-from torchrl_suas.recipes.checkpoint import CheckpointError
-from torchrl_suas.recipes.config import ConfigError, one_line, parse_config, to_yaml
+from torchrl_suas.io.checkpoint import CheckpointError
+from torchrl_suas.runs.config import ConfigError, one_line, parse_config, to_yaml
 from torchrl_suas.recipes.registry import RECIPES
 
 

@@ -49,15 +49,10 @@ from torchrl.data import Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from torchrl_suas.envs.config import MAX_DETECTION_RADIUS, ScenarioConfig
+from torchrl_suas.envs.keys import ACTION_KEY, AGENTS
 from torchrl_suas.envs.metrics import METRIC_NAMES, SafetyMetrics
 from torchrl_suas.envs.reward import reward as reward_fn
 
-AGENTS = "agents"
-OBS_KEY = (AGENTS, "observation")
-INTRUDER_MASK_KEY = (AGENTS, "intruder_mask")
-MASK_KEY = (AGENTS, "mask")
-ACTION_KEY = (AGENTS, "action")
-REWARD_KEY = (AGENTS, "reward")
 HOLD_ACTION = 1
 #: Absent aircraft slots are placed this far (m) from the airspace and from each other.
 GHOST_DISTANCE = 10 * MAX_DETECTION_RADIUS

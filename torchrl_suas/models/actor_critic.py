@@ -33,6 +33,15 @@ from torchrl.data import Categorical, Composite, OneHot, TensorSpec
 from torchrl.envs import EnvBase
 from torchrl.modules import ActorValueOperator, OneHotCategorical, ProbabilisticActor, ValueOperator
 
+from torchrl_suas.envs.keys import (
+    ACTION_KEY,
+    EMBEDDING_KEY,
+    INTRUDER_MASK_KEY,
+    LOG_PROB_KEY,
+    LOGITS_KEY,
+    OBSERVATION_KEY,
+    VALUE_KEY,
+)
 from torchrl_suas.models.attention import SUASEncoder
 from torchrl_suas.models.config import SUASActorCriticConfig
 from torchrl_suas.models.normalization import N_RAW_FEATURES
@@ -51,13 +60,6 @@ __all__ = [
     "make_actor_critic",
 ]
 
-OBSERVATION_KEY = ("agents", "observation")
-INTRUDER_MASK_KEY = ("agents", "intruder_mask")
-EMBEDDING_KEY = ("agents", "embedding")
-LOGITS_KEY = ("agents", "logits")
-ACTION_KEY = ("agents", "action")
-LOG_PROB_KEY = ("agents", "action_log_prob")
-VALUE_KEY = ("agents", "state_value")
 
 
 def make_head(in_features: int, hidden: int, out_features: int, layers: int, negative_slope: float) -> nn.Sequential:
@@ -116,7 +118,7 @@ class SUASActorCritic:
         return iter((self.policy, self.critic, self.operator))
 
     def metadata(self) -> dict[str, Any]:
-        """Plain dict describing the architecture (for checkpoints, see ``recipes.checkpoint``)."""
+        """Plain dict describing the architecture (for checkpoints, see ``io.checkpoint``)."""
         return {"config": self.config.to_dict(), "n_intruders": self.n_intruders, "n_actions": self.n_actions}
 
 

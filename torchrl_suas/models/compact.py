@@ -6,7 +6,8 @@ import torch
 from tensordict import TensorDict, TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 
-from torchrl_suas.envs.airspace import ACTION_KEY, HOLD_ACTION, MASK_KEY
+from torchrl_suas.envs.airspace import HOLD_ACTION
+from torchrl_suas.envs.keys import ACTION_KEY, MASK_KEY
 
 
 class ActiveAgentsPolicy(TensorDictModuleBase):

@@ -12,11 +12,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from torchrl_suas.recipes import report
-from torchrl_suas.recipes.common import owned_run
-from torchrl_suas.recipes.reproduce import ReproduceConfig, run_seed, stage_plan
-from torchrl_suas.recipes.stages import PipelineProgress
-from torchrl_suas.recipes.train import resolve_checkpoint
+from torchrl_suas.experiments import report
+from torchrl_suas.experiments.reproduction import ReproduceConfig, run_seed, stage_plan
+from torchrl_suas.runs.config import checkpoint_path
+from torchrl_suas.runs.session import owned_run
+from torchrl_suas.runs.stages import PipelineProgress
+
+__all__ = ["AblateConfig", "run"]
 
 ABLATION_POLICIES = ("robust", "inv_only", "anchor_only", "neither")
 
@@ -30,12 +32,13 @@ class AblateConfig(ReproduceConfig):
 
     def __post_init__(self):
         super().__post_init__()
-        resolve_checkpoint(self.teacher, key="teacher")
+        checkpoint_path(self.teacher, "teacher", shipped=False)
         if self.full:
-            resolve_checkpoint(self.full, key="full")
+            checkpoint_path(self.full, "full", shipped=False)
 
 
 def run(cfg: AblateConfig) -> dict:
+    """The ``ablate`` recipe; returns ``run_dir``, the ``summary`` and the ``stages``."""
     if not cfg.run_dir:
         cfg.run_dir = str(Path("outputs") / f"ablate-{cfg.preset}")
     with owned_run(cfg, "ablate", continues=True) as root:
@@ -43,9 +46,9 @@ def run(cfg: AblateConfig) -> dict:
 
 
 def _ablate(cfg: AblateConfig, root: Path) -> dict:
-    full = str(resolve_checkpoint(cfg.full)) if cfg.full else ""
+    full = str(checkpoint_path(cfg.full, "full", shipped=False)) if cfg.full else ""
     seed = int(cfg.resolved("seeds")[0])
-    given = {"nominal": str(resolve_checkpoint(cfg.teacher)), **({"robust": full} if full else {})}
+    given = {"nominal": str(checkpoint_path(cfg.teacher, "teacher", shipped=False)), **({"robust": full} if full else {})}
     progress = PipelineProgress(stage_plan(cfg, [seed], given, policies=ABLATION_POLICIES),
                                 enabled=cfg.progress, desc="ablate")
     records, _ = run_seed(cfg, root, seed, given, policies=ABLATION_POLICIES, progress=progress)

@@ -57,8 +57,8 @@ from torchrl_suas.envs import AirspaceEnv, NoControlPolicy, RandomPolicy
 from torchrl_suas.envs.metrics import METRIC_NAMES
 from torchrl_suas.evaluation.suite import AttackSpec, legacy_entry, parse_suite
 from torchrl_suas.models.compact import ActiveAgentsPolicy
-from torchrl_suas.recipes.common import owned_run
-from torchrl_suas.recipes.config import ConfigError, RecipeConfig, check
+from torchrl_suas.runs.session import owned_run
+from torchrl_suas.runs.config import ConfigError, RecipeConfig, check
 
 BASELINES = ("no_control", "random")
 ATTACK_TARGETS = ("teacher", "policy_critic", "policy_actor")
@@ -131,7 +131,7 @@ class EvalConfig(RecipeConfig):
         uses_teacher = any(s.target == "teacher" for s in self.suite())
         check(not (uses_teacher and any(float(r) > 0 for r in self.corruption_probs)) or bool(self.teacher), "teacher",
               "set (e.g. teacher=nominal) for the teacher attacks at R > 0", self.teacher)
-        from torchrl_suas.recipes.policies import check_loadable
+        from torchrl_suas.models.loading import check_loadable
 
         for p in self.policies:
             if p not in BASELINES:
@@ -192,7 +192,7 @@ def provenance(name: str) -> tuple[str, int | None]:
     if shipped_path(shipped) is not None and (shipped == name or Path(name).resolve() == shipped_path(shipped)):
         seed = int(info(shipped)["config"]["seed"])
         return (re.sub(rf"_seed{seed}$", "", name) if shipped == name else name), seed
-    from torchrl_suas.recipes.checkpoint import load_checkpoint
+    from torchrl_suas.io.checkpoint import load_checkpoint
 
     config = load_checkpoint(name)["state"].get("config") or {}
     return name, int(config["seed"]) if "seed" in config else None
@@ -204,7 +204,7 @@ def load_policy(name: str, env: AirspaceEnv, seed: int):
         return NoControlPolicy(), None
     if name == "random":
         return RandomPolicy(seed=seed), None
-    from torchrl_suas.recipes.policies import load_actor_critic
+    from torchrl_suas.models.loading import load_actor_critic
 
     model = load_actor_critic(_checkpoint_path(name), env, device=env.device)
     return ActiveAgentsPolicy(model.policy), model
@@ -218,7 +218,7 @@ def _attack_transform(cfg: EvalConfig, spec: AttackSpec, model, env: AirspaceEnv
 
     teacher = None
     if spec.target == "teacher":
-        from torchrl_suas.recipes.policies import load_actor_critic
+        from torchrl_suas.models.loading import load_actor_critic
 
         teacher = load_actor_critic(_checkpoint_path(cfg.teacher), env, device=env.device)
     critic, attack = spec.build(model=model, teacher=teacher)

@@ -91,7 +91,7 @@ def figure_4(policy_ckpt: str, teacher_ckpt: str, scenario, path: Path, corrupti
 
     from torchrl_suas.envs import AirspaceEnv
     from torchrl_suas.envs.render import render_airspace
-    from torchrl_suas.recipes.policies import load_actor_critic
+    from torchrl_suas.models.loading import load_actor_critic
     from torchrl_suas.transforms import GPSSpoofTransform
 
     base = AirspaceEnv(scenario, batch_size=[1], seed=seed)

@@ -1,6 +1,6 @@
 """Training-dynamics diagnostics: how decisive the policy is and which loss term moves which part.
 
-Two measurements, logged every iteration by :func:`torchrl_suas.recipes.train.train`:
+Two measurements, logged every iteration by :func:`torchrl_suas.training.loop.train`:
 
 - :func:`policy_statistics`, on the collector batch (the behaviour policy's own logits): the median
   gap between the two largest logits, over all active aircraft and over those observing at least
@@ -21,20 +21,18 @@ from typing import Mapping, Sequence
 import torch
 from tensordict import TensorDictBase
 
+from torchrl_suas.envs.keys import ACTION_KEY, INTRUDER_MASK_KEY, LOGITS_KEY, MASK_KEY
+
 __all__ = ["ACTION_NAMES", "policy_statistics", "term_gradient_norms"]
 
 #: The airspace's actions (``AirspaceEnv``: 0 is -2.57 m/s, 1 hold, 2 +2.57 m/s).
 ACTION_NAMES = ("decelerate", "hold", "accelerate")
 
-_LOGITS = ("agents", "logits")
-_ACTION = ("agents", "action")
-_MASK = ("agents", "mask")
-_INTRUDER_MASK = ("agents", "intruder_mask")
 
 
 @torch.no_grad()
-def policy_statistics(data: TensorDictBase, logits_key=_LOGITS, action_key=_ACTION, mask_key=_MASK,
-                      intruder_mask_key=_INTRUDER_MASK, action_names: Sequence[str] = ACTION_NAMES) -> dict:
+def policy_statistics(data: TensorDictBase, logits_key=LOGITS_KEY, action_key=ACTION_KEY, mask_key=MASK_KEY,
+                      intruder_mask_key=INTRUDER_MASK_KEY, action_names: Sequence[str] = ACTION_NAMES) -> dict:
     """Decisiveness of the behaviour policy on a collector batch ``[B, T]`` (agents ``[B, T, N]``).
 
     Returns ``policy/logit_gap_median`` (median over active aircraft of the largest minus the second

@@ -1,12 +1,15 @@
 """R-contamination GPS corruption (Definition 1, Theorem 1) as TorchRL transforms.
 
-- :class:`GPSSpoofTransform` (:mod:`.gps_spoof`): the transform of ``eq:r_contam``;
+- :class:`GPSSpoofTransform` (:mod:`.gps_spoof`): the transform of ``eq:r_contam`` (generic: ``kappa``
+  required, no masks by default);
+- :func:`airspace_spoof_transform` (:mod:`.airspace`): the transform with ``AirspaceEnv``'s kappa and masks;
 - :mod:`.attacks`: pluggable attacks (``first_order``, ``pgd``, ``policy_kl``, ``uniform``,
   ``gaussian``, ``drag_off``, ``shared_source``), :data:`ATTACKS`, :func:`make_attack`;
 - :mod:`.kappa`: the bound kappa of ``eq:uncertainty_set`` (:func:`airspace_kappa`);
 - :mod:`.keys`: the keys the transform writes (import them in losses).
 """
 
+from torchrl_suas.transforms.airspace import airspace_spoof_transform
 from torchrl_suas.transforms.attacks import (
     ATTACKS,
     Attack,
@@ -44,6 +47,7 @@ from torchrl_suas.transforms.keys import (
 
 __all__ = [
     "GPSSpoofTransform",
+    "airspace_spoof_transform",
     "ATTACKS",
     "Attack",
     "AttackContext",

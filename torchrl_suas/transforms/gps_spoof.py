@@ -10,7 +10,9 @@ the frozen teacher critic (``eq:nominal_teacher_adv_state``, Theorem 1):
 
     ``Xi_{t+1} = S_{t+1} - kappa * sign(grad_S V_teacher(S_{t+1}))``;
 
-other attacks come from :mod:`torchrl_suas.transforms.attacks`.
+other attacks come from :mod:`torchrl_suas.transforms.attacks`. The transform is generic (any env
+with a tensor observation: ``kappa`` is required, no masks by default);
+:func:`~torchrl_suas.transforms.airspace_spoof_transform` builds it with ``AirspaceEnv``'s kappa and masks.
 """
 
 from __future__ import annotations
@@ -26,10 +28,10 @@ from torch import nn
 from torchrl.data import Bounded, Categorical, Composite, TensorSpec
 from torchrl.envs.transforms import Transform
 
-from torchrl_suas.transforms._grad import check_grad_available, default_value_key, freeze
-from torchrl_suas.transforms.attacks import Attack, AttackContext, _event_view, make_attack, project
-from torchrl_suas.transforms.kappa import airspace_kappa, as_kappa, check_kappa_event
-from torchrl_suas.transforms.keys import AGENT_MASK_KEY, INTRUDER_MASK_KEY, OBS_KEY, derived_keys, group_of
+from torchrl_suas.transforms.attacks.base import Attack, AttackContext, _event_view, make_attack, project
+from torchrl_suas.transforms.attacks.gradient import check_grad_available, default_value_key, freeze
+from torchrl_suas.transforms.kappa import as_kappa, check_kappa_event
+from torchrl_suas.transforms.keys import OBS_KEY, derived_keys, group_of
 
 __all__ = ["GPSSpoofTransform"]
 
@@ -89,17 +91,21 @@ class GPSSpoofTransform(Transform):
             load new teacher weights with ``transform.teacher.load_state_dict``. ``None`` for
             attacks that need no critic (or that hold their own, e.g. a white-box ``critic=``).
         kappa: the bound of ``eq:uncertainty_set`` in the observation's physical units, broadcastable
-            to one agent's observation. Default: :func:`~torchrl_suas.transforms.airspace_kappa`,
-            ``[60 m, 60 m, 5 deg, 2 m/s, 60 m, 0]`` per feature ``[x, y, psi, v, d_g, u_-]`` (Section
-            IV-A; ``kappa_dg`` is ours and ``u_-`` is not GPS-derived, see :mod:`~.kappa`).
+            to one agent's observation (required, keyword-only). For ``AirspaceEnv``:
+            :func:`~torchrl_suas.transforms.airspace_kappa`, ``[60 m, 60 m, 5 deg, 2 m/s, 60 m, 0]`` per
+            feature ``[x, y, psi, v, d_g, u_-]`` (Section IV-A; ``kappa_dg`` is ours and ``u_-`` is not
+            GPS-derived, see :mod:`~.kappa`), which :func:`~torchrl_suas.transforms.airspace_spoof_transform`
+            passes.
         corruption_prob: R in [0, 1]: a float, or a tensor ``[B]`` with one value per env (so a whole
             evaluation sweep over R is one batched rollout). Settable at any time (curriculum).
         attack: a registry name (``"first_order"``, ``"pgd"``, ...) or an
             :class:`~torchrl_suas.transforms.attacks.Attack`.
         observation_key: the observation (default ``("agents", "observation")``).
         clean_key, adv_key, corrupted_key: output keys (default: derived from ``observation_key``).
-        agent_mask_key: active-agent mask ``[*B, N]``, used when present (None: never).
-        entry_mask_key: real-row mask ``[*B, N, 1+m]``, used when present (None: never).
+        agent_mask_key: active-agent mask ``[*B, N]``, used when present (default None: never). The
+            airspace's is :data:`~torchrl_suas.transforms.AGENT_MASK_KEY` (set by ``airspace_spoof_transform``).
+        entry_mask_key: real-row mask ``[*B, N, 1+m]``, used when present (default None: never). The
+            airspace's is :data:`~torchrl_suas.transforms.INTRUDER_MASK_KEY` (set by ``airspace_spoof_transform``).
         agent_done_key: per-agent done releasing stateful attack state (``"auto"``: the ``"done"``
             entry of the observation's group, when present).
         value_key: out key of a TensorDictModule teacher (default: an out key ending in
@@ -119,23 +125,29 @@ class GPSSpoofTransform(Transform):
             per-agent models; a TensorDictModule target then sees only the observation group's entries.
 
     Examples:
-        >>> env = TransformedEnv(AirspaceEnv(batch_size=[4]), GPSSpoofTransform(critic, corruption_prob=0.25))
+        >>> env = TransformedEnv(VmasEnv("navigation", num_envs=4),
+        ...                      GPSSpoofTransform(critic, kappa=0.05, corruption_prob=0.25))
         >>> env.transform.corruption_prob = torch.tensor([0.0, 0.1, 0.3, 0.5])  # per-env sweep
+
+        On ``AirspaceEnv``, :func:`~torchrl_suas.transforms.airspace_spoof_transform` supplies the
+        airspace's kappa and masks:
+
+        >>> env = TransformedEnv(AirspaceEnv(batch_size=[4]), airspace_spoof_transform(critic, corruption_prob=0.25))
     """
 
     def __init__(
         self,
         teacher: nn.Module | None = None,
-        kappa: float | Sequence[float] | torch.Tensor | None = None,
-        corruption_prob: float | torch.Tensor = 0.0,
         *,
+        kappa: float | Sequence[float] | torch.Tensor,
+        corruption_prob: float | torch.Tensor = 0.0,
         attack: str | Attack = "first_order",
         observation_key: NestedKey = OBS_KEY,
         clean_key: NestedKey | None = None,
         adv_key: NestedKey | None = None,
         corrupted_key: NestedKey | None = None,
-        agent_mask_key: NestedKey | None = AGENT_MASK_KEY,
-        entry_mask_key: NestedKey | None = INTRUDER_MASK_KEY,
+        agent_mask_key: NestedKey | None = None,
+        entry_mask_key: NestedKey | None = None,
         agent_done_key: NestedKey | None = _AUTO,
         value_key: NestedKey | None = None,
         seed: int | None = None,
@@ -161,7 +173,10 @@ class GPSSpoofTransform(Transform):
         self.event_dims = event_dims
         self.check_finite = bool(check_finite)
         self.adv_for_all, self.compact = bool(adv_for_all), bool(compact)
-        self.register_buffer("kappa", as_kappa(airspace_kappa() if kappa is None else kappa), persistent=False)
+        if kappa is None:
+            raise ValueError("kappa: the bound of eq:uncertainty_set is required (for AirspaceEnv: "
+                             "airspace_kappa(), or build the transform with airspace_spoof_transform())")
+        self.register_buffer("kappa", as_kappa(kappa), persistent=False)
         self.register_buffer("_corruption_prob", _check_prob(corruption_prob), persistent=False)
         self.teacher, self.value_key = self._init_teacher(teacher, value_key)
         self.attack = make_attack(attack)

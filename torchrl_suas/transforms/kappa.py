@@ -100,6 +100,6 @@ def check_kappa_event(kappa: torch.Tensor, event_shape: Sequence[int]) -> None:
     if not ok:
         raise ValueError(
             f"kappa: shape {list(kappa.shape)} does not broadcast to the observation's event shape "
-            f"{list(event_shape)} (one agent's observation). The default kappa is AirspaceEnv's "
-            "per-feature [x, y, psi, v, d_g, u_-] vector; pass kappa= for other observations."
+            f"{list(event_shape)} (one agent's observation). airspace_kappa() is AirspaceEnv's "
+            "per-feature [x, y, psi, v, d_g, u_-] vector; pass a kappa that fits other observations."
         )

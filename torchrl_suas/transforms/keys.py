@@ -14,6 +14,8 @@ from __future__ import annotations
 
 from tensordict.utils import NestedKey
 
+from torchrl_suas.envs.keys import ADV_OBS_KEY, CLEAN_OBS_KEY, CORRUPTED_KEY, INTRUDER_MASK_KEY, MASK_KEY, OBS_KEY
+
 __all__ = [
     "OBS_KEY",
     "CLEAN_OBS_KEY",
@@ -27,20 +29,16 @@ __all__ = [
     "derived_keys",
 ]
 
-#: The observation (true ``S_{t+1}`` before the transform, observed ``tilde S_{t+1}`` after it).
-OBS_KEY: NestedKey = ("agents", "observation")
-#: The true (clean) observation ``S_{t+1}``, float ``[*B, N, *event]``.
-CLEAN_OBS_KEY: NestedKey = ("agents", "observation_clean")
-#: The adversarial observation ``Xi_{t+1}`` (``eq:nominal_teacher_adv_state`` by default), computed
-#: for *every* agent, corrupted or not, so the robust value loss can use it.
-ADV_OBS_KEY: NestedKey = ("agents", "observation_adv")
-#: Per-agent corruption flag, bool ``[*B, N, 1]`` (same layout as the per-agent ``done``); True where
-#: the observation key holds ``Xi`` (the ``R`` branch of ``eq:r_contam``).
-CORRUPTED_KEY: NestedKey = ("agents", "corrupted")
-#: Active-aircraft mask ``[*B, N]``; padded slots (False) are never perturbed. Used when present.
-AGENT_MASK_KEY: NestedKey = ("agents", "mask")
-#: Real-row mask ``[*B, N, 1+m]``; absent intruder rows (False) are never perturbed. Used when present.
-INTRUDER_MASK_KEY: NestedKey = ("agents", "intruder_mask")
+# The defaults are the airspace's keys (:mod:`torchrl_suas.envs.keys`):
+# - ``OBS_KEY``: the observation (true ``S_{t+1}`` before the transform, observed ``tilde S_{t+1}`` after it);
+# - ``CLEAN_OBS_KEY``: the true (clean) observation ``S_{t+1}``, float ``[*B, N, *event]``;
+# - ``ADV_OBS_KEY``: the adversarial observation ``Xi_{t+1}`` (``eq:nominal_teacher_adv_state`` by default),
+#   computed for *every* agent, corrupted or not, so the robust value loss can use it;
+# - ``CORRUPTED_KEY``: per-agent corruption flag, bool ``[*B, N, 1]`` (same layout as the per-agent
+#   ``done``); True where the observation key holds ``Xi`` (the ``R`` branch of ``eq:r_contam``);
+# - ``AGENT_MASK_KEY``: active-aircraft mask ``[*B, N]``; padded slots (False) are never perturbed;
+# - ``INTRUDER_MASK_KEY``: real-row mask ``[*B, N, 1+m]``; absent intruder rows are never perturbed.
+AGENT_MASK_KEY: NestedKey = MASK_KEY
 
 CLEAN_SUFFIX = "_clean"
 ADV_SUFFIX = "_adv"

@@ -23,7 +23,7 @@ from pathlib import Path
 
 from filelock import FileLock, Timeout
 
-from torchrl_suas.recipes.config import ConfigError
+from torchrl_suas.runs.config import ConfigError
 
 __all__ = ["RunFolderError", "LOCK_NAME", "OWNER_NAME", "holds_run", "check_run_dir", "claim_run_dir",
            "release_run_dir", "move_aside"]

@@ -1,6 +1,6 @@
-"""Stages shared by the ``ablate`` and ``reproduce`` recipes: training runs and evaluation sweeps.
+"""The stages of a multi-run experiment (``ablate``, ``reproduce``): training runs and evaluation sweeps.
 
-Every function runs one restartable stage (:func:`torchrl_suas.recipes.stages.run_stage`) in its
+Every function runs one restartable stage (:func:`torchrl_suas.runs.stages.run_stage`) in its
 own folder and returns the stage record. Training stages resume from the folder's latest checkpoint
 when a previous attempt was interrupted.
 """
@@ -11,9 +11,13 @@ import time
 from pathlib import Path
 from typing import Any
 
-from torchrl_suas.recipes.config import one_line, parse_config, to_dict
-from torchrl_suas.recipes.run_folder import holds_run
-from torchrl_suas.recipes.stages import run_stage
+from torchrl_suas.evaluation.config import EvalConfig
+from torchrl_suas.evaluation.sweep import run_evaluation
+from torchrl_suas.io.checkpoint import CheckpointError, load_checkpoint
+from torchrl_suas.runs.config import one_line, parse_config, to_dict
+from torchrl_suas.runs.run_folder import holds_run
+from torchrl_suas.runs.stages import run_stage
+from torchrl_suas.training.phases import PHASES
 
 #: The ablation variants of the paper's Fig. 5: (lambda_inv, lambda_anchor) overrides of the robust
 #: recipe ("full" is the robust policy itself).
@@ -49,12 +53,7 @@ def _spec(cfg) -> dict:
 def training_stage(name: str, recipe: str, folder: Path, settings: dict[str, Any], common: dict[str, Any],
                    log=print, progress=None) -> dict:
     """Train (or resume, or skip) one policy with recipe ``train`` or ``robust`` in ``folder``."""
-    if recipe == "train":
-        from torchrl_suas.recipes.train import TrainConfig as schema
-        from torchrl_suas.recipes.train import run
-    else:
-        from torchrl_suas.recipes.robust import RobustConfig as schema
-        from torchrl_suas.recipes.robust import run
+    schema, run = PHASES[recipe]
     folder = Path(folder)
     overrides = _overrides({**settings, **common}) + [f"run_dir={folder}"]
     cfg = parse_config(schema, overrides)
@@ -77,8 +76,6 @@ def training_stage(name: str, recipe: str, folder: Path, settings: dict[str, Any
 
 def _checkpoint_matches(path: Path, cfg) -> str | None:
     """Why a finished training stage's checkpoint does not match its config (``None`` if it does)."""
-    from torchrl_suas.recipes.checkpoint import CheckpointError, load_checkpoint
-
     if not path.is_file():
         return f"{path} is missing"
     try:
@@ -95,8 +92,6 @@ def _checkpoint_matches(path: Path, cfg) -> str | None:
 
 def _resume_or_start(folder: Path, schema, overrides, cfg, run, log):
     """Resume from ``folder``'s latest checkpoint; a checkpoint of another config is moved aside."""
-    from torchrl_suas.recipes.checkpoint import CheckpointError
-
     latest = folder / "checkpoints" / "latest.pt"
     if latest.is_file():
         try:
@@ -113,8 +108,6 @@ def _resume_or_start(folder: Path, schema, overrides, cfg, run, log):
 def evaluation_stage(name: str, folder: Path, policies: dict[str, str], teacher: str, settings: dict[str, Any],
                      common: dict[str, Any], log=print, progress=None) -> dict:
     """Evaluate ``policies`` (label -> checkpoint or baseline name) over the R grid in ``folder``."""
-    from torchrl_suas.recipes.evaluate import EvalConfig, run
-
     folder = Path(folder)
     overrides = _overrides({**settings, **common}) + [
         f"run_dir={folder}", f"policies=[{','.join(policies.values())}]", f"labels=[{','.join(policies)}]",
@@ -124,7 +117,7 @@ def evaluation_stage(name: str, folder: Path, policies: dict[str, str], teacher:
     def go():
         # a stage that has to run again replaces the folder's unfinished or outdated content (moved aside)
         run_cfg = parse_config(EvalConfig, overrides + ["overwrite=true"]) if holds_run(folder) else cfg
-        out = run(run_cfg)
+        out = run_evaluation(run_cfg)
         return {"summary_csv": str(folder / "summary.csv"), "episodes_csv": str(folder / "episodes.csv"),
                 "command": "torchrl-suas evaluate " + " ".join(overrides), "summary": out["summary"]}
 

@@ -4,8 +4,7 @@ Each recipe declares a dataclass schema; :func:`parse_config` merges ``key=value
 Hydra command-line grammar, e.g. ``episodes=20 env.horizon=500 corruption_probs=[0,0.5]``) into it.
 A typo, a wrong type or a bad value raises :class:`ConfigError` naming the key *before* any work
 starts. The scenario section ``env`` holds :class:`~torchrl_suas.envs.ScenarioConfig` overrides and is
-validated by constructing it. The schemas are also registered in Hydra's ``ConfigStore`` so users can
-compose them with ``@hydra.main`` in their own scripts.
+validated by constructing it.
 """
 
 from __future__ import annotations
@@ -15,10 +14,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import torch
 from omegaconf import OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from torchrl_suas.envs import ScenarioConfig
+from torchrl_suas.envs import AirspaceEnv, ScenarioConfig
+from torchrl_suas.io.checkpoint import CheckpointError, resolve_checkpoint
+from torchrl_suas.models.loading import load_actor_critic
+from torchrl_suas.pretrained import policy_path
 
 
 class ConfigError(ValueError):
@@ -69,13 +72,30 @@ def one_line(err: Exception) -> str:
 
 
 def _check_device(device: str) -> None:
-    import torch
-
     try:
         kind = torch.device(device).type
     except (RuntimeError, TypeError, ValueError):
         raise ConfigError(f"device: must be a torch device such as cpu or cuda, got {device!r}") from None
     check(kind != "cuda" or torch.cuda.is_available(), "device", "cpu on this machine (CUDA is not available)", device)
+
+
+def checkpoint_path(spec: str, key: str, shipped: bool = True) -> Path:
+    """The checkpoint a config value names: a file, a run folder's ``checkpoints/latest.pt`` or (with
+    ``shipped``) a shipped policy name; a ConfigError naming ``key`` otherwise."""
+    found = policy_path(spec) if shipped else resolve_checkpoint(spec)
+    if found is None:
+        allowed = "an existing checkpoint file or run folder" + (" or a shipped policy name" if shipped else "")
+        raise ConfigError(f"{key}: must be {allowed}, got {str(spec)!r}")
+    return found
+
+
+def check_loadable(path: str | Path, scenario: ScenarioConfig, key: str):
+    """Load ``path`` for an airspace of ``scenario``; a ConfigError naming ``key`` and the file if it
+    is not a trained actor-critic that can act there (so a run refuses it before any work)."""
+    try:
+        return load_actor_critic(path, AirspaceEnv(scenario, batch_size=[1]))
+    except CheckpointError as err:
+        raise ConfigError(f"{key}: {one_line(err)}") from None
 
 
 def check(cond: bool, key: str, allowed: str, value) -> None:

@@ -8,12 +8,12 @@ from typing import Iterator
 
 import torch
 
-from torchrl_suas.recipes.config import LoggerConfig, RecipeConfig, save_resolved
-from torchrl_suas.recipes.run_folder import claim_run_dir, release_run_dir
+from torchrl_suas.runs.config import LoggerConfig, RecipeConfig, save_resolved
+from torchrl_suas.runs.run_folder import claim_run_dir, release_run_dir
 
 
 def prepare_run(cfg: RecipeConfig, recipe: str, continues: bool = False) -> Path:
-    """Claim the run folder (:mod:`~torchrl_suas.recipes.run_folder`: created, or refused if it
+    """Claim the run folder (:mod:`~torchrl_suas.runs.run_folder`: created, or refused if it
     holds another run, unless the run ``continues`` it or ``cfg.overwrite``), write the resolved
     config, set torch threads and the global seed."""
     run_dir = claim_run_dir(cfg.run_dir, recipe, continues=continues, overwrite=cfg.overwrite)

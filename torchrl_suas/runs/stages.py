@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 from typing import Any, Callable
 
-from torchrl_suas.recipes.config import with_added_defaults
+from torchrl_suas.runs.config import with_added_defaults
 
 MARKER = "stage.json"
 
@@ -100,7 +100,7 @@ def completed(folder: Path, spec: dict, schema: type | None = None) -> dict | No
 
     Specs are compared by :func:`fingerprint` (consumed checkpoints by content); with the stage's
     config ``schema``, a record written before a field existed matches when that field is at its
-    default (:func:`~torchrl_suas.recipes.config.with_added_defaults`).
+    default (:func:`~torchrl_suas.runs.config.with_added_defaults`).
     """
     record = read_record(folder)
     return record if record is not None and _matches(record, spec, schema) else None

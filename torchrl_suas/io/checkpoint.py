@@ -1,4 +1,4 @@
-"""Checkpoint utilities for the training recipes (nominal and robust phases of Algorithm 1).
+"""Checkpoints of training runs and shipped policies (nominal and robust phases of Algorithm 1).
 
 - :func:`save_checkpoint` writes atomically: a temporary file in the target directory, flushed and
   fsynced, then ``os.replace``; a failed write never leaves a partial file or harms the old one.
@@ -31,6 +31,7 @@ __all__ = [
     "CheckpointError",
     "save_checkpoint",
     "load_checkpoint",
+    "resolve_checkpoint",
     "check_metadata",
     "load_state_dict_checked",
     "get_rng_state",
@@ -148,6 +149,15 @@ def load_checkpoint(
     if expected_metadata is not None:
         check_metadata(payload["metadata"], expected_metadata, path=path)
     return payload
+
+
+def resolve_checkpoint(path: str | os.PathLike) -> Path | None:
+    """``path`` if it is a file, ``<path>/checkpoints/latest.pt`` if it is a run folder holding one,
+    else ``None``."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / "checkpoints" / "latest.pt"
+    return path if path.is_file() else None
 
 
 def _diff(found: Any, expected: Any, prefix: str) -> list[str]:

@@ -1,7 +1,7 @@
-"""Loading trained actor-critics from recipe checkpoints.
+"""Loading trained actor-critics from checkpoints (public API: :func:`load_actor_critic`).
 
-Every training recipe (``train``, later ``robust``) writes checkpoints with
-:func:`torchrl_suas.recipes.checkpoint.save_checkpoint` in one layout:
+Every training recipe (``train``, ``robust``) writes checkpoints with
+:func:`torchrl_suas.io.checkpoint.save_checkpoint` in one layout:
 
 - ``metadata = {"recipe": <name>, "model": SUASActorCritic.metadata()}``;
 - ``state["model"] = SUASActorCritic.operator.state_dict()`` (the shared encoder and both heads),
@@ -9,7 +9,7 @@ Every training recipe (``train``, later ``robust``) writes checkpoints with
 
 :func:`load_actor_critic` rebuilds the network from the checkpoint's own architecture metadata,
 checks it against the env's observation and action specs, and loads the weights; any problem is a
-:class:`~torchrl_suas.recipes.checkpoint.CheckpointError` that names the file.
+:class:`~torchrl_suas.io.checkpoint.CheckpointError` that names the file.
 """
 
 from __future__ import annotations
@@ -20,15 +20,16 @@ from typing import Any, Mapping
 import torch
 from torchrl.envs import EnvBase
 
-from torchrl_suas.models import SUASActorCritic, SUASActorCriticConfig, make_actor_critic
-from torchrl_suas.recipes.checkpoint import (
+from torchrl_suas.models.actor_critic import SUASActorCritic, make_actor_critic
+from torchrl_suas.models.config import SUASActorCriticConfig
+from torchrl_suas.io.checkpoint import (
     CheckpointError,
     check_metadata,
     load_checkpoint,
     load_state_dict_checked,
 )
 
-__all__ = ["MODEL_STATE_KEY", "checkpoint_metadata", "check_loadable", "load_actor_critic", "model_from_metadata"]
+__all__ = ["MODEL_STATE_KEY", "checkpoint_metadata", "load_actor_critic", "model_from_metadata"]
 
 #: Key of the actor-critic ``state_dict`` inside a checkpoint's ``state``.
 MODEL_STATE_KEY = "model"
@@ -86,15 +87,3 @@ def load_actor_critic(path: str | os.PathLike, env: EnvBase, device=None) -> SUA
     load_state_dict_checked(ac.operator, state, name=MODEL_STATE_KEY, path=path)
     ac.operator.eval()
     return ac
-
-
-def check_loadable(path: str | os.PathLike, scenario, key: str) -> SUASActorCritic:
-    """Load ``path`` for an airspace of ``scenario``; a ConfigError naming ``key`` and the file if it
-    is not a trained actor-critic that can act there (so a run refuses it before any work)."""
-    from torchrl_suas.envs import AirspaceEnv
-    from torchrl_suas.recipes.config import ConfigError, one_line
-
-    try:
-        return load_actor_critic(path, AirspaceEnv(scenario, batch_size=[1]))
-    except CheckpointError as err:
-        raise ConfigError(f"{key}: {one_line(err)}") from None

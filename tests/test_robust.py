@@ -1,0 +1,237 @@
+"""Tests of the phase-2 robust-PPO recipe (torchrl_suas.recipes.robust): curriculum, warm start, resume."""
+
+from __future__ import annotations
+
+import math
+import shutil
+from pathlib import Path
+
+import pytest
+import torch
+
+from torchrl_suas.io.checkpoint import load_checkpoint
+from torchrl_suas.losses import RobustClipPPOLoss
+from torchrl_suas.recipes.robust import run
+from torchrl_suas.training import CurriculumHook, RobustConfig, curriculum_value
+from torchrl_suas.recipes.train import TrainConfig
+from torchrl_suas.recipes.train import run as train_run
+from torchrl_suas.runs.config import ConfigError, parse_config
+
+# The CI-sized scenario of tests/test_train.py: 8 slots, dense traffic, 40-step episodes, 2 airspaces,
+# 20 steps per iteration, so an episode boundary falls every 2 iterations.
+TINY = [
+    "num_envs=2", "rollout_steps=20", "env.horizon=40", "env.n_slots=8", "env.min_headway=2",
+    "env.arrival_rate=0.3", "epochs=2", "minibatch_size=64", "model.hidden=16", "model.heads=2",
+    "progress=false", "threads=1",
+]
+
+
+@pytest.fixture(scope="module")
+def teacher(tmp_path_factory):
+    """A tiny phase-1 run (2 iterations): the teacher's run folder."""
+    tmp = tmp_path_factory.mktemp("teacher")
+    out = train_run(parse_config(TrainConfig, [f"run_dir={tmp / 'nominal'}", *TINY, "max_iterations=2"]))
+    assert out["iteration"] == 2
+    return Path(out["run_dir"])
+
+
+def robust_cfg(tmp_path, name, teacher, *extra):
+    return parse_config(RobustConfig, [f"run_dir={tmp_path / name}", *TINY, f"teacher={teacher}", *extra])
+
+
+def scalars(run_dir, name):
+    """``[(step, value), ...]`` of the CSV log ``name`` (e.g. ``train/corruption_prob``) of a run."""
+    files = list(Path(run_dir).glob(f"logs/*/scalars/{name}.csv"))
+    assert len(files) == 1, f"{name}: {files}"
+    rows = [line.split(",") for line in files[0].read_text().splitlines() if line]
+    return [(int(float(step)), float(value)) for step, value in rows]
+
+
+def f32(values):
+    """``values`` as logged: the transform holds ``corruption_prob`` as a float32 tensor."""
+    return [float(torch.tensor(float(v), dtype=torch.float32)) for v in values]
+
+
+def model_state(path):
+    return load_checkpoint(path)["state"]
+
+
+def assert_state_equal(a, b):
+    if isinstance(a, torch.Tensor):
+        assert isinstance(b, torch.Tensor) and a.dtype == b.dtype and torch.equal(a, b)
+    elif isinstance(a, dict):
+        assert a.keys() == b.keys()
+        for k in a:
+            assert_state_equal(a[k], b[k])
+    elif isinstance(a, (list, tuple)):
+        assert len(a) == len(b)
+        for x, y in zip(a, b):
+            assert_state_equal(x, y)
+    else:
+        assert a == b
+
+
+# ------------------------------------------------------------------------------------ curriculum
+def test_staged_curriculum_walks_the_list_in_equal_shares_of_the_budget(teacher, tmp_path):
+    values = [0.0, 0.5, 1.0]
+    budget = 1500  # ~6 iterations of this scenario (~200 and ~320 active-aircraft transitions in turn)
+    cfg = robust_cfg(tmp_path, "staged", teacher, "curriculum=[0.0,0.5,1.0]", f"total_agent_transitions={budget}",
+                     "max_iterations=20")  # a safety cap only: the budget ends the run
+    # hand-computed: shares [0, 500), [500, 1000), [1000, 1500] of the budget; the iteration is ignored
+    for transitions, expected in [(0, 0.0), (499, 0.0), (500, 0.5), (999, 0.5), (1000, 1.0), (1499, 1.0),
+                                  (1500, 1.0), (10**9, 1.0)]:
+        for iteration in (0, 7):
+            assert curriculum_value(cfg, transitions, iteration) == expected, (transitions, iteration)
+    paper = parse_config(RobustConfig, [*TINY, f"teacher={teacher}"])  # the paper's 6 values over 2e6
+    assert paper.total_agent_transitions == 2_000_000 and paper.curriculum_mode == "staged"
+    assert [curriculum_value(paper, t, 0) for t in (0, 333_333, 333_334, 1_000_000, 1_999_999)] == \
+        [0.0, 0.0, 0.05, 0.25, 0.5]
+
+    out = run(cfg)
+    assert out["agent_transitions"] >= budget and out["iteration"] < 20  # stopped by the budget
+    logged = scalars(out["run_dir"], "train/corruption_prob")
+    steps = [step for step, _ in scalars(out["run_dir"], "train/agent_transitions")]
+    assert [step for step, _ in logged] == steps and len(logged) == out["iteration"]
+    # each iteration's R is the share of the budget spent *before* it (integer arithmetic)
+    before = [0] + steps[:-1]
+    assert [r for _, r in logged] == [values[min(b * len(values) // budget, len(values) - 1)] for b in before]
+    seq = [r for _, r in logged]
+    assert seq == sorted(seq) and set(seq) == set(values)  # every stage reached, in order
+
+
+def test_sampled_curriculum_is_a_function_of_seed_and_iteration(teacher, tmp_path):
+    values = [round(0.1 * k, 1) for k in range(10)]
+    cur = f"curriculum=[{','.join(map(str, values))}]"
+    cfg = robust_cfg(tmp_path, "sampled", teacher, cur, "curriculum_mode=sampled", "max_iterations=4")
+
+    def sequence(c, n=30, transitions=0):
+        return [curriculum_value(c, transitions, i) for i in range(n)]
+
+    ref = sequence(cfg)
+    assert set(ref) <= set(values) and len(set(ref)) >= 3  # draws from the list, not one stage
+    again = robust_cfg(tmp_path, "unused", teacher, cur, "curriculum_mode=sampled")
+    assert sequence(again) == ref  # same seed, same sequence (a fresh config object)
+    # only (seed, iteration) matter: not the counters, the budget, the run folder or the scenario size
+    other = robust_cfg(tmp_path, "unused2", teacher, cur, "curriculum_mode=sampled",
+                       "total_agent_transitions=1000", "num_envs=4", "max_iterations=3")
+    assert sequence(other, transitions=0) == ref and sequence(cfg, transitions=10**7) == ref
+    # 30 independent draws from 10 values: the chance that two seeds give the same sequence is 1e-30
+    seed1 = robust_cfg(tmp_path, "unused3", teacher, cur, "curriculum_mode=sampled", "seed=1")
+    assert sequence(seed1) != ref and set(sequence(seed1)) <= set(values)
+
+    out = run(cfg)
+    logged = [r for _, r in scalars(out["run_dir"], "train/corruption_prob")]
+    assert logged == f32(ref[:4])  # the run used the draws of iterations 0..3
+
+
+# ------------------------------------------------------------------------------------ warm start
+def _initial_weights(monkeypatch):
+    """Record the model's weights when the first iteration starts (before any update)."""
+    seen = []
+    original = CurriculumHook.on_iteration_start
+
+    def spy(self, ctx):
+        if ctx.state.iteration == 0:
+            seen.append({k: v.detach().clone() for k, v in ctx.ac.operator.state_dict().items()})
+        return original(self, ctx)
+
+    monkeypatch.setattr(CurriculumHook, "on_iteration_start", spy)
+    return seen
+
+
+def test_warm_start_copies_the_teacher_and_cold_start_does_not(teacher, tmp_path, monkeypatch):
+    teacher_weights = model_state(teacher / "checkpoints" / "latest.pt")["model"]
+    seen = _initial_weights(monkeypatch)
+    warm = run(robust_cfg(tmp_path, "warm", teacher, "warm_start=true", "max_iterations=1", "logger.backend=none"))
+    cold = run(robust_cfg(tmp_path, "cold", teacher, "warm_start=false", "max_iterations=1", "logger.backend=none"))
+    assert len(seen) == 2
+    warm_init, cold_init = seen
+    assert_state_equal(warm_init, teacher_weights)
+    assert warm_init.keys() == cold_init.keys()
+    differing = [k for k in teacher_weights if not torch.equal(cold_init[k], teacher_weights[k])]
+    weights = [k for k in teacher_weights if k.endswith("weight")]
+    assert set(weights) <= set(differing)  # every weight matrix freshly initialised
+    # and the warm run did train from there: its final weights moved away from the teacher's
+    final = model_state(warm["checkpoint"])["model"]
+    assert any(not torch.equal(final[k], teacher_weights[k]) for k in teacher_weights)
+    assert cold["iteration"] == warm["iteration"] == 1
+
+
+def test_warm_start_with_another_architecture_is_a_config_error(teacher, tmp_path):
+    with pytest.raises(ConfigError, match=r"warm_start.*model\.hidden"):
+        robust_cfg(tmp_path, "never", teacher, "warm_start=true", "model.hidden=32")
+    assert not (tmp_path / "never").exists()
+    # a fresh (cold) start may use another architecture than the teacher's
+    cfg = robust_cfg(tmp_path, "never", teacher, "warm_start=false", "model.hidden=32")
+    assert cfg.model_config().hidden == 32
+
+
+# ------------------------------------------------------------------------------------ resume
+def test_resume_of_a_robust_run_is_bit_identical(teacher, tmp_path):
+    # budget 1000: R = 0.3 while < 500 transitions were spent (iterations 1-2, ~520), then 0.6, so the
+    # curriculum (and the transform's corruption draws) change across the resume point
+    args = ["curriculum=[0.3,0.6]", "total_agent_transitions=1000", "checkpoint_every=2"]
+    full = run(robust_cfg(tmp_path, "full", teacher, *args, "max_iterations=4"))
+    assert full["iteration"] == 4
+    part = run(robust_cfg(tmp_path, "part", teacher, *args, "max_iterations=2"))
+    assert_state_equal(model_state(tmp_path / "full/checkpoints/iter_000002.pt")["model"],
+                       model_state(part["checkpoint"])["model"])
+    resumed = run(robust_cfg(tmp_path, "part", teacher, *args, "max_iterations=4", f"resume={part['checkpoint']}"))
+    assert resumed["run_dir"] == str(tmp_path / "part")  # in place: the latest checkpoint of its folder
+    assert resumed["iteration"] == 4 and resumed["agent_transitions"] == full["agent_transitions"]
+    a, b = model_state(full["checkpoint"]), model_state(resumed["checkpoint"])
+    for key in ("model", "optimizer", "value_norm", "rng", "counters", "hooks"):
+        if key == "counters":
+            a[key].pop("wall_time"), b[key].pop("wall_time")
+        assert_state_equal(a[key], b[key])
+    full_r = scalars(tmp_path / "full", "train/corruption_prob")
+    assert scalars(tmp_path / "part", "train/corruption_prob") == full_r
+    assert [r for _, r in full_r] == f32([0.3, 0.3, 0.6, 0.6])  # the resume crossed a curriculum stage
+    assert scalars(tmp_path / "part", "loss/kl_inv") == scalars(tmp_path / "full", "loss/kl_inv")
+
+    # a "killed" run (final checkpoint missing) resumed from the full run's periodic checkpoint
+    shutil.copytree(tmp_path / "full", tmp_path / "killed")
+    (tmp_path / "killed/checkpoints/final.pt").unlink()
+    shutil.copy(tmp_path / "killed/checkpoints/iter_000002.pt", tmp_path / "killed/checkpoints/latest.pt")
+    killed = run(robust_cfg(tmp_path, "killed", teacher, *args, "max_iterations=4",
+                            f"resume={tmp_path / 'killed'}"))
+    c = model_state(killed["checkpoint"])
+    assert_state_equal(c["model"], a["model"])
+    assert_state_equal(c["optimizer"], a["optimizer"])
+    rows = scalars(tmp_path / "killed", "train/iteration")
+    assert [r for _, r in rows] == [1, 2, 3, 4]  # no duplicated rows after the resume
+    assert scalars(tmp_path / "killed", "train/corruption_prob") == full_r
+
+
+# ------------------------------------------------------------------------------------ robust loss
+@pytest.mark.parametrize("r", [0.0, 1.0])
+def test_robust_loss_sees_the_curriculum_corruption(teacher, tmp_path, monkeypatch, r):
+    batches = []
+    original = RobustClipPPOLoss.forward
+
+    def spy(self, tensordict):
+        keys = self.tensor_keys
+        batches.append({name: tensordict.get(getattr(keys, name)).detach().clone()
+                        for name in ("observation", "observation_clean", "observation_adv", "corrupted")})
+        return original(self, tensordict)
+
+    monkeypatch.setattr(RobustClipPPOLoss, "forward", spy)
+    out = run(robust_cfg(tmp_path, f"r{r}", teacher, f"curriculum=[{r}]", "max_iterations=2"))
+    assert batches, "the robust loss was never called"
+    obs = torch.cat([b["observation"].flatten(1) for b in batches])
+    clean = torch.cat([b["observation_clean"].flatten(1) for b in batches])
+    adv = torch.cat([b["observation_adv"].flatten(1) for b in batches])
+    corrupted = torch.cat([b["corrupted"].reshape(-1) for b in batches])
+    assert not torch.equal(adv, clean)  # Xi is computed for every row, corrupted or not
+    if r == 1.0:
+        assert corrupted.all()  # every active aircraft's observation is the adversarial one
+        assert torch.equal(obs, adv)
+        assert (obs != clean).any(dim=1).float().mean() > 0.5
+    else:
+        assert not corrupted.any() and torch.equal(obs, clean)
+    assert [v for _, v in scalars(out["run_dir"], "train/corruption_prob")] == [r, r]
+    kl_inv = [v for _, v in scalars(out["run_dir"], "loss/kl_inv")]
+    loss_inv = [v for _, v in scalars(out["run_dir"], "loss/loss_inv")]
+    assert len(kl_inv) == len(loss_inv) == 2 and all(math.isfinite(v) for v in kl_inv + loss_inv)
+    assert loss_inv == pytest.approx([0.01 * v for v in kl_inv], rel=1e-4, abs=1e-12)  # lambda_inv = 0.01
+    assert "loss/kl_anchor" in out["last_metrics"] and math.isfinite(out["last_metrics"]["loss/kl_anchor"])

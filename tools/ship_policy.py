@@ -1,0 +1,78 @@
+"""Ship a trained policy: copy a training checkpoint's weights into ``torchrl_suas/pretrained/``.
+
+    python tools/ship_policy.py <checkpoint> <name> "<command that trained it>" [--extra key=value ...]
+
+writes ``<name>.pt`` (weights and architecture only) and ``<name>.json`` (config, counters, the
+command, a summary of the training log, and the greedy actions on ``reference_batch.pt``, which
+``tests/test_pretrained.py`` checks).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+from pathlib import Path
+
+import torch
+
+from torchrl_suas.envs import AirspaceEnv, NoControlPolicy
+from torchrl_suas.envs.keys import INTRUDER_MASK_KEY, MASK_KEY, OBS_KEY
+from torchrl_suas.io.checkpoint import load_checkpoint, save_checkpoint
+from torchrl_suas.models.loading import MODEL_STATE_KEY, load_actor_critic
+from torchrl_suas.pretrained import PRETRAINED_DIR, REFERENCE_BATCH, greedy_actions
+
+
+def make_reference_batch(path: Path = REFERENCE_BATCH, seed: int = 0, steps: int = 400) -> dict:
+    """A fixed batch of airspace observations (no-control traffic after ``steps`` seconds)."""
+    env = AirspaceEnv(batch_size=[2], seed=seed)
+    td = env.rollout(steps, NoControlPolicy(), break_when_any_done=False)[:, -1]
+    batch = {key[-1]: td.get(("next",) + key).clone() for key in (OBS_KEY, INTRUDER_MASK_KEY, MASK_KEY)}
+    torch.save(batch, path)
+    return batch
+
+
+def training_log_summary(run_dir: Path, last: int = 5) -> dict[str, float]:
+    """Mean of the last ``last`` logged values of every scalar in a run's CSV logs (``logs/**.csv``)."""
+    out = {}
+    for path in sorted(Path(run_dir).glob("logs/**/scalars/**/*.csv")):
+        rows = [line.split(",") for line in path.read_text().splitlines() if line.strip()]
+        values = [float(r[1]) for r in rows[-last:] if len(r) > 1]
+        if values:
+            out[f"{path.parent.name}/{path.stem}"] = sum(values) / len(values)
+    return out
+
+
+def export_policy(checkpoint: str | Path, name: str, command: str, extra: dict | None = None) -> Path:
+    """Copy the weights of a training ``checkpoint`` into the package as policy ``name``."""
+    payload = load_checkpoint(checkpoint)
+    state = payload["state"]
+    out = PRETRAINED_DIR / f"{name}.pt"
+    save_checkpoint(out, {MODEL_STATE_KEY: state[MODEL_STATE_KEY]}, metadata=payload["metadata"])
+    batch = torch.load(REFERENCE_BATCH, weights_only=True) if REFERENCE_BATCH.is_file() else make_reference_batch()
+    model = load_actor_critic(out, AirspaceEnv(batch_size=[batch["mask"].shape[0]]))
+    record = {"name": name, "source_checkpoint": str(checkpoint), "command": command,
+              "recipe": payload["metadata"].get("recipe"), "config": state.get("config"),
+              "counters": state.get("counters"),
+              "training_log_summary": training_log_summary(Path(checkpoint).resolve().parent.parent),
+              "reference_greedy_actions": greedy_actions(model, batch),
+              **(extra or {})}
+    (PRETRAINED_DIR / f"{name}.json").write_text(json.dumps(record, indent=1, default=str))
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("checkpoint")
+    parser.add_argument("name")
+    parser.add_argument("command", help="the command that trained it (recorded in <name>.json)")
+    parser.add_argument("--extra", nargs="*", default=[], metavar="KEY=VALUE", help="more fields of <name>.json")
+    args = parser.parse_args()
+    extra = dict(item.split("=", 1) for item in args.extra)
+    extra.setdefault("shipped_by_commit", subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True,
+                                                         text=True).stdout.strip())
+    print(export_policy(args.checkpoint, args.name, args.command, extra))
+
+
+if __name__ == "__main__":
+    main()

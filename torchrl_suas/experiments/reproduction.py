@@ -1,0 +1,224 @@
+"""The experiments of ``reproduce`` and ``ablate``: presets, the schema, and the stages of one training seed.
+
+Per training seed, each stage in its own folder under the run folder, skipped when its outputs exist
+and match its config hash (:mod:`torchrl_suas.runs.stages`):
+
+1. ``seed<k>/nominal``: phase 1, the nominal teacher;
+2. ``seed<k>/robust``: phase 2, Algorithm 1 (teacher = stage 1);
+3. ``seed<k>/<variant>``: the ablations ``inv_only``, ``anchor_only``, ``neither`` (``full`` is
+   stage 2, not trained again), in ``workers`` processes;
+4. ``seed<k>/eval``: the evaluation sweep of the policies over the R grid (``suite=paper``: the
+   first-order adversary of the nominal teacher's critic, greedy; ``suite=strongest``: the suite).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional
+
+from torchrl_suas.envs import ScenarioConfig
+from torchrl_suas.evaluation.config import PAPER_GRID, SUITE_EPISODES, SUITE_GRID
+from torchrl_suas.experiments.pipeline import VARIANTS, evaluation_stage, training_stage
+from torchrl_suas.pretrained import available, shipped_path
+from torchrl_suas.runs.config import RecipeConfig, check
+
+__all__ = ["PRESETS", "POLICIES", "SUITE_PROTOCOLS", "ReproduceConfig", "stage_plan", "run_seed", "preset_policies",
+           "shipped_seeds", "shipped_policies", "log"]
+
+PRESETS = {
+    # a smoke run: minutes on 2 cores; its numbers are not the paper's
+    "quick": dict(seeds=[0], total_agent_transitions=3000, episodes=2, corruption_probs=[0.0, 0.5, 1.0],
+                  train={"num_envs": 4, "rollout_steps": 50}, train_env={"horizon": 200}, eval_env={"horizon": 300}),
+    # the paper's budgets (Section IV): 2e6 agent-transitions per phase, 100 episodes per R, R grid step 0.05
+    "paper": dict(seeds=[0, 1, 2], total_agent_transitions=2_000_000, episodes=100, corruption_probs=PAPER_GRID,
+                  train={}, train_env={}, eval_env={}),
+    # ours, from docs/training-dynamics.md: the paper preset with c_H = 0.01 in both phases (the
+    # paper's c_H = 0.1 keeps every policy near uniform); nominal, robust and adversarial PPO alone
+    "tuned": dict(seeds=[0, 1, 2, 3, 4], total_agent_transitions=2_000_000, episodes=100, corruption_probs=PAPER_GRID,
+                  train={"entropy_coeff": 0.01}, train_env={}, eval_env={}, variants=["neither"], shipped="_tuned"),
+}
+#: Defaults of the optional preset keys: the ablation variants trained besides ``robust`` and the
+#: suffix of the preset's shipped policy names (``robust`` + ``_tuned`` + ``_seed<k>`` for k > 0).
+PRESET_DEFAULTS = {"variants": ["inv_only", "anchor_only", "neither"], "shipped": ""}
+POLICIES = ("nominal", "robust", "inv_only", "anchor_only", "neither")
+#: The evaluation protocols of ``suite=``: evaluate overrides of the sweep stage.
+SUITE_PROTOCOLS = {
+    "paper": {"attack": "first_order", "attack_target": "teacher"},
+    "strongest": {"attacks": "strongest", "action_modes": ["greedy", "sampled"]},
+}
+#: Seconds per unit of work on the 2-core reference machine (README, Performance), for the ETA only:
+#: per agent-transition of phase 1 / phase 2, and per simulated second of an evaluation episode.
+#: ``suite_<name>``: the evaluation's cost relative to the paper's protocol (``bench/suite_cost.py``).
+COST_PER_UNIT = {"train": 1 / 3400, "robust": 1 / 2000, "episode_s": 0.28 / 1000, "suite_paper": 1.0,
+                 "suite_strongest": 20.0}
+
+
+@dataclass
+class ReproduceConfig(RecipeConfig):
+    """Schema of ``reproduce``. Empty / zero fields take the preset's value.
+
+    preset: quick | paper | tuned. seeds: training seeds. total_agent_transitions: budget per training.
+    episodes, corruption_probs: the evaluation sweep. train: extra overrides of every training stage
+    (e.g. ``train.num_envs=32``); train_env: scenario overrides for training only (evaluation always
+    uses ``env`` on top of the preset's evaluation scenario: the paper scenario for ``paper``, a 300 s
+    horizon for ``quick``). variants: ablations to train besides ``full`` (default: the preset's;
+    ``tuned`` trains ``neither`` only). workers: processes for the phase-2 trainings and the sweep.
+    pretrained: do not train (stages 1-3); sweep the preset's shipped policies instead (``quick``:
+    the paper's; any shipped training seeds; ``seeds`` defaults to [0]),
+    then write the figures and report. suite: the evaluation protocol: ``paper`` (the first-order
+    attack from the nominal teacher's critic, greedy actions) or ``strongest`` (``attacks=strongest``,
+    greedy and sampled actions, on ``SUITE_GRID`` with ``SUITE_EPISODES`` episodes per R unless
+    ``corruption_probs`` / ``episodes`` are given; the paper's protocol is its first entry).
+    """
+
+    preset: str = "quick"
+    seeds: list = field(default_factory=list)
+    total_agent_transitions: int = 0
+    episodes: int = 0
+    corruption_probs: list = field(default_factory=list)
+    train: dict = field(default_factory=dict)
+    train_env: dict = field(default_factory=dict)
+    variants: Optional[list] = None
+    workers: int = 1
+    pretrained: bool = False
+    suite: str = "paper"
+
+    def __post_init__(self):
+        super().__post_init__()
+        check(self.preset in PRESETS, "preset", f"one of {sorted(PRESETS)}", self.preset)
+        check(all(v in VARIANTS and v != "full" for v in self.resolved("variants")), "variants",
+              f"a subset of {[v for v in VARIANTS if v != 'full']}", self.variants)
+        check(self.total_agent_transitions >= 0, "total_agent_transitions", ">= 0 (0: the preset's)",
+              self.total_agent_transitions)
+        check(self.episodes >= 0, "episodes", ">= 0 (0: the preset's)", self.episodes)
+        check(self.workers >= 1, "workers", ">= 1", self.workers)
+        check(self.suite in SUITE_PROTOCOLS, "suite", f"one of {sorted(SUITE_PROTOCOLS)}", self.suite)
+        if self.pretrained and not self.seeds:
+            self.seeds = [0]
+        if self.pretrained:
+            shipped = shipped_seeds(self.preset)
+            check(set(int(s) for s in self.resolved("seeds")) <= set(shipped), "seeds",
+                  f"shipped training seeds {shipped} with pretrained=true", self.seeds)
+
+    def resolved(self, name: str):
+        """A field's value, or the preset's when the field is empty / zero (the suite's grid for
+        ``corruption_probs`` with ``suite=strongest``)."""
+        value = getattr(self, name)
+        if name == "variants":  # None: the preset's; [] trains no ablation variant
+            return list(value if value is not None else PRESETS[self.preset].get(name, PRESET_DEFAULTS[name]))
+        if not value and self.suite == "strongest" and name in ("corruption_probs", "episodes"):
+            return list(SUITE_GRID) if name == "corruption_probs" else SUITE_EPISODES
+        return value if value else PRESETS[self.preset][name]
+
+
+def log(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def stage_plan(cfg, seeds, given=(), policies: tuple[str, ...] = POLICIES) -> dict[str, float]:
+    """Estimated seconds of every stage of :func:`run_seed` over ``seeds`` (the pipeline's ETA);
+    ``given``: the policies that are not trained (existing checkpoints)."""
+    budget = cfg.resolved("total_agent_transitions")
+    horizon = {**PRESETS[cfg.preset]["eval_env"], **cfg.env}.get("horizon", ScenarioConfig.horizon)
+    phase2 = [name for name in ("robust", *cfg.resolved("variants")) if name not in given]
+    evaluated = [p for p in ("nominal", "robust", *cfg.resolved("variants")) if p in policies]
+    plan = {}
+    for seed in seeds:
+        if "nominal" not in given:
+            plan[f"seed{seed}/nominal"] = budget * COST_PER_UNIT["train"]
+        plan.update({f"seed{seed}/{name}": budget * COST_PER_UNIT["robust"] for name in phase2})
+        plan[f"seed{seed}/eval"] = (len(evaluated) * cfg.resolved("episodes") * len(cfg.resolved("corruption_probs"))
+                                    * horizon * COST_PER_UNIT["episode_s"] * COST_PER_UNIT[f"suite_{cfg.suite}"])
+    return plan
+
+
+def run_seed(cfg, root: Path, seed: int, given: dict[str, str] | None = None,
+             policies: tuple[str, ...] = POLICIES, progress=None) -> tuple[list[dict], dict[str, str]]:
+    """Stages 1-4 for one training seed; returns their records (the last is the evaluation) and
+    the checkpoint of every policy.
+
+    ``given``: existing checkpoints (policy name -> file) used instead of training those policies
+    (the ``ablate`` recipe's teacher and full run; every policy with ``pretrained=true``).
+    ``policies``: which policies the sweep evaluates.
+    """
+    folder = root / f"seed{seed}"
+    preset = PRESETS[cfg.preset]
+    common = {"seed": seed, "total_agent_transitions": cfg.resolved("total_agent_transitions"),
+              "device": cfg.device, "threads": cfg.threads, "progress": cfg.progress,
+              "logger": {"backend": cfg.logger.backend},
+              "env": {**cfg.env, **preset["train_env"], **cfg.train_env}, **preset["train"], **cfg.train}
+    checkpoints, records = dict(given or {}), []
+    if "nominal" not in checkpoints:
+        records.append(training_stage(f"seed{seed}/nominal", "train", folder / "nominal", {}, common, log=log,
+                                      progress=progress))
+        checkpoints["nominal"] = records[-1]["result"]["checkpoint"]
+    teacher = checkpoints["nominal"]
+    jobs = {name: {"teacher": teacher, **VARIANTS["full" if name == "robust" else name]}
+            for name in ["robust", *cfg.resolved("variants")] if name not in checkpoints}
+    for name, rec in _phase2_stages(cfg, folder, seed, jobs, common, progress).items():
+        records.append(rec)
+        checkpoints[name] = rec["result"]["checkpoint"]
+    sweep = {"episodes": cfg.resolved("episodes"), "corruption_probs": cfg.resolved("corruption_probs"),
+             **SUITE_PROTOCOLS[cfg.suite]}
+    eval_common = {"device": cfg.device, "threads": cfg.threads, "progress": cfg.progress, "workers": cfg.workers,
+                   "env": {**preset["eval_env"], **cfg.env},
+                   "eval_seed": 20_000 + 1000 * seed}
+    evaluated = {k: v for k, v in checkpoints.items() if k in policies}
+    records.append(evaluation_stage(f"seed{seed}/eval", folder / "eval", evaluated, teacher, sweep, eval_common,
+                                    log=log, progress=progress))
+    return records, checkpoints
+
+
+def _phase2_stages(cfg, folder: Path, seed: int, jobs: dict, common: dict, progress) -> dict[str, dict]:
+    """The robust training stages (all depend on the teacher only): one after another, or in
+    ``cfg.workers`` processes with one torch thread each (several single-thread trainings use the
+    cores better than one multi-thread training). The stage records are the same either way."""
+    if not jobs:
+        return {}
+    stage = {name: (f"seed{seed}/{name}", "robust", folder / name, settings) for name, settings in jobs.items()}
+    if cfg.workers <= 1 or len(jobs) <= 1:
+        return {name: training_stage(*args, common, log=log, progress=progress) for name, args in stage.items()}
+    quiet = {**common, "threads": 1, "progress": False}
+    start = time.strftime("%Y-%m-%d %H:%M:%S")
+    if progress is not None:
+        progress.started(" + ".join(args[0] for args in stage.values()))
+    with ProcessPoolExecutor(cfg.workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = {name: pool.submit(training_stage, *args, quiet, log=log) for name, args in stage.items()}
+        records = {}
+        for name, future in futures.items():
+            records[name] = future.result()
+            if progress is not None:  # a record finished before this pipeline started was skipped
+                ran = records[name]["finished"] >= start
+                progress.finished(stage[name][0]) if ran else progress.skipped(stage[name][0])
+    return records
+
+
+def _shipped_name(policy: str, seed: int, preset: str = "paper") -> str:
+    """``robust``, ``robust_seed1`` (paper preset); ``robust_tuned``, ``robust_tuned_seed1`` (tuned)."""
+    base = policy + PRESETS[preset].get("shipped", PRESET_DEFAULTS["shipped"])
+    return base if seed == 0 else f"{base}_seed{seed}"
+
+
+def preset_policies(preset: str) -> tuple[str, ...]:
+    """The policies a preset trains: nominal, robust and its variants."""
+    return ("nominal", "robust", *PRESETS[preset].get("variants", PRESET_DEFAULTS["variants"]))
+
+
+def shipped_seeds(preset: str = "paper") -> list[int]:
+    """Training seeds of which every policy of ``preset`` is shipped (``quick`` uses the paper's)."""
+    names = set(available())
+    nominal = _shipped_name("nominal", 0, preset)
+    candidates = {0} | {int(n.rsplit("_seed", 1)[1]) for n in names if n.startswith(f"{nominal}_seed")}
+    return sorted(k for k in candidates if all(_shipped_name(p, k, preset) in names for p in preset_policies(preset)))
+
+
+def shipped_policies(cfg, seed: int = 0) -> dict[str, str]:
+    """Policy name -> shipped checkpoint of the preset's policies for training ``seed``
+    (``pretrained=true``: stages 1-3 are not run; the sweep, figures and report use these)."""
+    return {name: str(shipped_path(_shipped_name(name, seed, cfg.preset)))
+            for name in ("nominal", "robust", *cfg.resolved("variants"))}

@@ -1,0 +1,27 @@
+"""Files the library reads and writes: atomic, ``weights_only`` checkpoints (:mod:`.checkpoint`)."""
+
+from torchrl_suas.io.checkpoint import (
+    CHECKPOINT_FORMAT,
+    CHECKPOINT_VERSION,
+    CheckpointError,
+    check_metadata,
+    get_rng_state,
+    load_checkpoint,
+    load_state_dict_checked,
+    resolve_checkpoint,
+    save_checkpoint,
+    set_rng_state,
+)
+
+__all__ = [
+    "CHECKPOINT_FORMAT",
+    "CHECKPOINT_VERSION",
+    "CheckpointError",
+    "check_metadata",
+    "get_rng_state",
+    "load_checkpoint",
+    "load_state_dict_checked",
+    "resolve_checkpoint",
+    "save_checkpoint",
+    "set_rng_state",
+]

@@ -1,0 +1,186 @@
+"""The schemas of the training recipes: :class:`TrainConfig` (phase 1) and :class:`RobustConfig` (phase 2).
+
+Defaults are the paper's (Section IV-A); fields marked *ours* are choices the paper does not make.
+Every value is validated when the config is built, so a bad one is a
+:class:`~torchrl_suas.runs.config.ConfigError` naming its key before any work starts.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from torchrl_suas.models import SUASActorCriticConfig
+from torchrl_suas.runs.config import ConfigError, RecipeConfig, check, check_loadable, checkpoint_path
+from torchrl_suas.training.schedules import ENTROPY_SCHEDULES
+
+__all__ = ["TrainConfig", "RobustConfig", "PAPER_CURRICULUM", "CURRICULUM_MODES"]
+
+#: The R values of the paper's phase-2 curriculum (Algorithm 1, line 7).
+PAPER_CURRICULUM = (0.0, 0.05, 0.15, 0.25, 0.35, 0.5)
+CURRICULUM_MODES = ("staged", "sampled")
+
+
+@dataclass
+class TrainConfig(RecipeConfig):
+    """Schema of the ``train`` recipe (defaults: the paper's PPO values; *ours* for the rest).
+
+    Budget
+        total_agent_transitions: active-aircraft transitions to train on (paper: 2e6).
+        max_iterations: stop after this many iterations as well (0: no limit; for tests and CI).
+    Collection (*ours*, chosen for speed on 2 CPU cores, see ``bench/train_speed.py``)
+        num_envs: parallel airspaces B (one batched env; split over the workers if several).
+        rollout_steps: steps T per airspace per iteration; must divide ``env.horizon`` (so episode
+            boundaries fall on iteration boundaries, see "Exact resume" in :mod:`torchrl_suas.training.loop`).
+            One iteration is ``num_envs * rollout_steps`` env frames, ~17 active aircraft each.
+        collector_workers: 1: ``Collector`` in this process; > 1: ``MultiSyncCollector`` processes.
+    PPO (paper Section IV-A unless marked)
+        epochs 8, lr 2.5e-4, gamma 0.99, lmbda 0.95, clip_epsilon 0.2, critic_coeff c_V 0.5,
+        entropy_coeff c_H 0.1, loss_critic_type "l2" (the squared error of eq:robust_value_loss);
+        minibatch_size: agent rows per gradient step (*ours*); max_grad_norm: gradient-norm clipping
+            of the whole update (*ours*).
+        entropy_schedule: ``constant`` (the paper) or ``linear`` (c_H annealed to 0 over the budget,
+            :mod:`torchrl_suas.training.schedules`).
+        normalize_advantage: standardise the advantages of the active aircraft of each batch (*ours*,
+            common PPO practice; the paper does not say).
+        value_norm: the critic predicts standardised returns (running mean/std of the GAE value
+            targets, torchrl ``PopArtValueNorm`` with per-iteration decay ``value_norm_decay``) and
+            is denormalised for GAE (*ours*, as in MAPPO). Without it the squared-error value loss
+            on raw returns (~10x the policy loss) dominates the shared encoder's gradient.
+    Model
+        model: ``SUASActorCriticConfig`` overrides, e.g. ``model.hidden=128``.
+    Checkpoints
+        checkpoint_every: iterations between checkpoints, each written at the first episode
+            boundary at or after that many iterations (0: every episode, i.e. every
+            ``env.horizon / rollout_steps`` iterations); a final checkpoint is always written.
+        resume: a checkpoint file (or a run folder: its ``checkpoints/latest.pt``) to continue. The
+            run continues in the checkpoint's run folder if it is that folder's latest checkpoint;
+            an earlier one is refused there (it would rewrite the later history) unless ``fork``.
+        fork: continue from ``resume`` in a new run folder (``run_dir``, default
+            ``<run>-fork-it<iteration>``) holding ``fork.json`` (parent checkpoint and iteration) and
+            the parent's logs up to that checkpoint. A ``run_dir`` other than the checkpoint's run
+            folder is a fork as well.
+    """
+
+    total_agent_transitions: int = 2_000_000
+    max_iterations: int = 0
+    num_envs: int = 16
+    rollout_steps: int = 100
+    collector_workers: int = 1
+    epochs: int = 8
+    minibatch_size: int = 1024
+    lr: float = 2.5e-4
+    gamma: float = 0.99
+    lmbda: float = 0.95
+    clip_epsilon: float = 0.2
+    critic_coeff: float = 0.5
+    entropy_coeff: float = 0.1
+    loss_critic_type: str = "l2"
+    max_grad_norm: float = 1.0
+    entropy_schedule: str = "constant"
+    normalize_advantage: bool = True
+    value_norm: bool = True
+    value_norm_decay: float = 0.9
+    model: dict = field(default_factory=dict)
+    checkpoint_every: int = 0
+    resume: str = ""
+    fork: bool = False
+
+    def __post_init__(self):
+        super().__post_init__()
+        for name in ("total_agent_transitions", "num_envs", "rollout_steps", "collector_workers", "epochs",
+                     "minibatch_size"):
+            check(getattr(self, name) >= 1, name, "an int >= 1", getattr(self, name))
+        check(self.max_iterations >= 0, "max_iterations", ">= 0 (0: no limit)", self.max_iterations)
+        check(self.checkpoint_every >= 0, "checkpoint_every", ">= 0 (0: every episode)", self.checkpoint_every)
+        check(self.lr > 0, "lr", "> 0", self.lr)
+        check(0 < self.gamma <= 1, "gamma", "in (0, 1]", self.gamma)
+        check(0 <= self.lmbda <= 1, "lmbda", "in [0, 1]", self.lmbda)
+        check(self.clip_epsilon > 0, "clip_epsilon", "> 0", self.clip_epsilon)
+        check(self.critic_coeff > 0, "critic_coeff", "> 0", self.critic_coeff)
+        check(self.entropy_coeff >= 0, "entropy_coeff", ">= 0", self.entropy_coeff)
+        check(self.max_grad_norm > 0, "max_grad_norm", "> 0", self.max_grad_norm)
+        check(0 <= self.value_norm_decay < 1, "value_norm_decay", "in [0, 1)", self.value_norm_decay)
+        check(self.entropy_schedule in ENTROPY_SCHEDULES, "entropy_schedule", f"one of {', '.join(ENTROPY_SCHEDULES)}",
+              self.entropy_schedule)
+        check(self.loss_critic_type in ("l2", "l1", "smooth_l1"), "loss_critic_type", "one of l2, l1, smooth_l1",
+              self.loss_critic_type)
+        horizon = self.scenario().horizon
+        check(horizon % self.rollout_steps == 0, "rollout_steps", f"a divisor of env.horizon = {horizon}",
+              self.rollout_steps)
+        check(self.num_envs % self.collector_workers == 0, "num_envs",
+              f"a multiple of collector_workers = {self.collector_workers}", self.num_envs)
+        check(self.device == "cpu" or self.collector_workers == 1, "collector_workers",
+              "1 unless device=cpu", self.collector_workers)
+        self.model_config()  # validates model.*
+        check(not self.fork or bool(self.resume), "fork", "used with resume=<checkpoint>", self.fork)
+        if self.resume:
+            checkpoint_path(self.resume, "resume", shipped=False)  # ConfigError if it does not exist
+
+    def model_config(self) -> SUASActorCriticConfig:
+        """The :class:`SUASActorCriticConfig` of ``model``; unknown fields and bad values are ConfigErrors."""
+        valid = {f.name for f in dataclasses.fields(SUASActorCriticConfig)}
+        unknown = sorted(set(self.model) - valid)
+        if unknown:
+            raise ConfigError(f"model.{unknown[0]}: unknown model field; valid fields: {', '.join(sorted(valid))}")
+        try:
+            return SUASActorCriticConfig.from_dict(dict(self.model))
+        except (TypeError, ValueError) as err:
+            raise ConfigError(str(err).replace("SUASActorCriticConfig.", "model.")) from None
+
+    @property
+    def iterations_per_episode(self) -> int:
+        return self.scenario().horizon // self.rollout_steps
+
+    @property
+    def frames_per_batch(self) -> int:
+        """Env frames (airspace steps) per iteration."""
+        return self.num_envs * self.rollout_steps
+
+
+@dataclass
+class RobustConfig(TrainConfig):
+    """Schema of the ``robust`` recipe: :class:`TrainConfig` plus the paper's phase-2 settings.
+
+    teacher: the phase-1 checkpoint (file, run folder or shipped policy name such as ``nominal``) providing ``pi_theta_bar`` and ``V_phi_bar``.
+    lambda_inv, lambda_anchor: weights of ``eq:full_actor_loss`` (paper: 0.01 each).
+    inv_grad_through_clean: see :class:`~torchrl_suas.losses.RobustClipPPOLoss` (default true).
+    curriculum: the R values (paper: 0, 0.05, 0.15, 0.25, 0.35, 0.5); curriculum_mode staged|sampled.
+    attack: the training adversary (paper: first_order); kappa_dg: kappa of d_g in metres (ours: 60).
+    warm_start: initialise (theta, phi) from the teacher instead of fresh weights.
+    """
+
+    teacher: str = ""
+    lambda_inv: float = 0.01
+    lambda_anchor: float = 0.01
+    inv_grad_through_clean: bool = True
+    curriculum: list = field(default_factory=lambda: list(PAPER_CURRICULUM))
+    curriculum_mode: str = "staged"
+    attack: str = "first_order"
+    kappa_dg: float = 60.0
+    warm_start: bool = False
+
+    def __post_init__(self):
+        super().__post_init__()
+        check(bool(self.teacher), "teacher", "a phase-1 checkpoint file, run folder or shipped policy name",
+              self.teacher)
+        teacher = check_loadable(self.teacher_path(), self.scenario(), "teacher")
+        if self.warm_start and teacher.config != self.model_config():
+            ours, theirs = self.model_config().to_dict(), teacher.config.to_dict()
+            diff = ", ".join(f"model.{k}: teacher {theirs[k]!r}, this run {ours[k]!r}" for k in ours if ours[k] != theirs[k])
+            raise ConfigError(f"warm_start: the teacher's architecture differs ({diff}); set model.* to the "
+                              "teacher's or warm_start=false")
+        check(self.lambda_inv >= 0, "lambda_inv", ">= 0", self.lambda_inv)
+        check(self.lambda_anchor >= 0, "lambda_anchor", ">= 0", self.lambda_anchor)
+        check(len(self.curriculum) > 0 and all(0.0 <= float(r) <= 1.0 for r in self.curriculum), "curriculum",
+              "a non-empty list of R values in [0, 1]", self.curriculum)
+        check(self.curriculum_mode in CURRICULUM_MODES, "curriculum_mode", "staged or sampled",
+              self.curriculum_mode)
+        check(self.kappa_dg >= 0, "kappa_dg", ">= 0 m", self.kappa_dg)
+        check(self.collector_workers == 1, "collector_workers",
+              "1 (the curriculum sets corruption_prob on the collector's env in this process)", self.collector_workers)
+
+    def teacher_path(self) -> Path:
+        """The teacher's checkpoint: a file, a run folder's latest checkpoint, or a shipped policy."""
+        return checkpoint_path(self.teacher, "teacher")

@@ -1,0 +1,47 @@
+"""The two training phases of Algorithm 1, each composed of the library's parts.
+
+- :func:`train_nominal` (phase 1, the ``train`` recipe): PPO of the Fig. 2 actor-critic on clean
+  observations, :func:`~torchrl_suas.training.loop.train` with the default env and ``ClipPPOLoss``;
+- :func:`train_robust` (phase 2, the ``robust`` recipe): the same loop on
+  ``AirspaceEnv`` + ``GPSSpoofTransform`` driven by the frozen teacher critic, with
+  :class:`~torchrl_suas.losses.RobustClipPPOLoss` anchored on the frozen teacher actor and the R
+  curriculum hook.
+
+:data:`PHASES` maps a recipe name to its schema and entry point, for pipelines that run trainings
+as stages (:mod:`torchrl_suas.experiments.pipeline`).
+"""
+
+from __future__ import annotations
+
+import functools
+
+from torchrl_suas.training.builders import load_teacher, make_env, make_loss, make_robust_env, make_robust_loss
+from torchrl_suas.training.config import RobustConfig, TrainConfig
+from torchrl_suas.training.curriculum import CurriculumHook
+from torchrl_suas.training.loop import train
+
+__all__ = ["train_nominal", "train_robust", "PHASES"]
+
+
+def train_nominal(cfg: TrainConfig) -> dict:
+    """Phase 1: nominal PPO; returns :func:`~torchrl_suas.training.loop.train`'s summary."""
+    return train(cfg, recipe="train", env_factory=make_env, loss_factory=make_loss)
+
+
+def train_robust(cfg: RobustConfig) -> dict:
+    """Phase 2 (Algorithm 1): robust PPO under R-contamination; returns
+    :func:`~torchrl_suas.training.loop.train`'s summary. ``(theta, phi)`` start fresh, or from the
+    teacher with ``warm_start``."""
+    teacher = load_teacher(cfg, make_env(cfg, 1))
+
+    def init_model(ac):
+        if cfg.warm_start:
+            ac.operator.load_state_dict(teacher.operator.state_dict())
+
+    return train(cfg, recipe="robust", env_factory=make_robust_env,
+                 loss_factory=functools.partial(make_robust_loss, teacher_policy=teacher.policy),
+                 hooks=[CurriculumHook()], init_model=init_model)
+
+
+#: recipe name -> (schema, entry point)
+PHASES = {"train": (TrainConfig, train_nominal), "robust": (RobustConfig, train_robust)}
