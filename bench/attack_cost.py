@@ -19,7 +19,7 @@ import torch
 from tensordict import TensorDict
 from torch import nn
 
-from torchrl_suas.transforms import AttackContext, FirstOrderAttack, GPSSpoofTransform, PGDAttack, airspace_kappa
+from torchrl_suas.transforms import AttackContext, FirstOrderAttack, PGDAttack, airspace_kappa, airspace_spoof_transform
 
 OBS, IMASK, VALUE = ("agents", "observation"), ("agents", "intruder_mask"), ("agents", "state_value")
 
@@ -123,11 +123,11 @@ def bench_rollout(args) -> None:
     active = td["agents", "mask"].float().mean().item()
     variants = {
         "plain": base,
-        "uniform (bookkeeping only)": TransformedEnv(base, GPSSpoofTransform(None, corruption_prob=0.25,
-                                                                             attack="uniform", seed=0)),
-        "first_order": TransformedEnv(base, GPSSpoofTransform(teacher, corruption_prob=0.25, seed=0)),
+        "uniform (bookkeeping only)": TransformedEnv(base, airspace_spoof_transform(None, corruption_prob=0.25,
+                                                                                    attack="uniform", seed=0)),
+        "first_order": TransformedEnv(base, airspace_spoof_transform(teacher, corruption_prob=0.25, seed=0)),
         "first_order, adv_for_all=False": TransformedEnv(
-            base, GPSSpoofTransform(teacher, corruption_prob=0.25, seed=0, adv_for_all=False)),
+            base, airspace_spoof_transform(teacher, corruption_prob=0.25, seed=0, adv_for_all=False)),
     }
     print(f"[rollout overhead] AirspaceEnv B={args.env_batch}, N={base.n_slots} ({100 * active:.0f}% slots "
           f"active), R = 0.25, attention teacher; median ms per step (policy + env step, no_grad)")

@@ -19,7 +19,8 @@ import torch
 
 from torchrl_suas.evaluation.suite import SUITES
 from torchrl_suas.runs.config import parse_config
-from torchrl_suas.recipes.evaluate import SUITE_EPISODES, SUITE_GRID, EvalConfig, evaluate_chunk, rollout_chunks
+from torchrl_suas.evaluation.config import SUITE_EPISODES, SUITE_GRID, EvalConfig
+from torchrl_suas.evaluation.sweep import evaluate_chunk, rollout_chunks
 
 
 def main() -> None:

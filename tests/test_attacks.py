@@ -13,6 +13,7 @@ from tensordict import TensorDict
 from tensordict.nn import TensorDictModule
 from torch import nn
 
+from torchrl_suas.models import make_actor_critic
 from torchrl_suas.transforms import (
     ATTACKS,
     AttackContext,
@@ -24,6 +25,7 @@ from torchrl_suas.transforms import (
     SharedSourceAttack,
     UniformAttack,
     airspace_kappa,
+    airspace_spoof_transform,
     first_order_xi,
     make_attack,
     project,
@@ -94,7 +96,7 @@ def make(name: str, rows: int, feats: int):
 def test_box_and_masks_every_attack(name, seed, b, n, m, kappa, prob):
     """|Xi - S| <= kappa on every entry; padded slots and absent rows are bit-identical to S."""
     critic, attack = make(name, 1 + m, 6)
-    t = GPSSpoofTransform(critic, kappa=kappa, corruption_prob=prob, attack=attack, seed=seed)
+    t = airspace_spoof_transform(critic, kappa=kappa, corruption_prob=prob, attack=attack, seed=seed)
     k = torch.tensor(kappa)
     for step in range(3):  # several steps: the persistent attacks accumulate state
         td = t._call(airspace_td(b, n, m, seed=seed + step))
@@ -225,8 +227,6 @@ def _attention_critic(n: int, m: int, **overrides):
     """The paper's attention critic (torchrl_suas.models) for an [n, 1 + m, 6] observation."""
     from torchrl.data import Categorical, Unbounded
 
-    from torchrl_suas.models import make_actor_critic
-
     obs_spec = Unbounded(shape=(n, 1 + m, 6))
     return make_actor_critic(obs_spec, action_spec=Categorical(3, shape=(n,)), hidden=16, **overrides)
 
@@ -275,8 +275,6 @@ def test_policy_kl_with_probabilistic_actor():
     """The paper's ProbabilisticActor (get_dist path, reads the intruder mask from the tensordict)."""
     b, n, m = 2, 4, 5
     ac = _attention_critic(n, m, policy_init_scale=1.0)  # a non-uniform initial policy
-    if ac is None:  # pragma: no cover
-        pytest.skip("torchrl_suas.models not available")
     td = airspace_td(b, n, m, seed=5, pad_last=False)
     kappa = airspace_kappa().expand(1 + m, 6) * td[IMASK][..., None]
     ctx = AttackContext(generator=torch.Generator().manual_seed(0), event_dims=2, tensordict=td, obs_key=OBS)
@@ -327,7 +325,7 @@ def test_drag_off_walk_is_smooth_capped_and_persistent():
 def test_drag_off_row_layout_default_cap_and_relative_rows():
     """Airspace rows: the ownship row moves by +o, intruder (relative) rows by -o; cap = kappa_xy."""
     attack = DragOffAttack(rate=25.0, duration=10)  # reaches the 60 m default cap at the third step
-    t = GPSSpoofTransform(None, corruption_prob=1.0, attack=attack, seed=1, entry_mask_key=None)
+    t = airspace_spoof_transform(None, corruption_prob=1.0, attack=attack, seed=1, entry_mask_key=None)
     s = torch.zeros(1, 1, 3, 6)
     s[..., 0] = torch.tensor([1000.0, 30.0, -30.0])
     for step, expected in enumerate([25.0, 50.0, 60.0, 60.0]):
@@ -341,7 +339,7 @@ def test_drag_off_row_layout_default_cap_and_relative_rows():
 
 def test_drag_off_state_reset_per_episode_and_slot():
     attack = DragOffAttack(rate=1.0, cap=50.0, duration=100, position_idx=(0,))
-    t = GPSSpoofTransform(None, kappa=100.0, corruption_prob=1.0, attack=attack, seed=0)
+    t = airspace_spoof_transform(None, kappa=100.0, corruption_prob=1.0, attack=attack, seed=0)
     s = torch.zeros(2, 3, 2)
     for _ in range(3):
         td = t._call(_flat_td(s.clone()))
@@ -378,7 +376,7 @@ def test_shared_source_consistent_across_agents():
     """Spoofer at (-400, 0), r = 450: A inside, B and C outside; offset o = (30, -40)."""
     o = torch.tensor([30.0, -40.0])
     attack = SharedSourceAttack(radius=450.0, position=[-400.0, 0.0], offset=o.tolist())
-    t = GPSSpoofTransform(None, corruption_prob=1.0, attack=attack, seed=0)
+    t = airspace_spoof_transform(None, corruption_prob=1.0, attack=attack, seed=0)
     td, pos = _three_aircraft()
     td = t._call(td)
     obs, clean = td[OBS][0], td[("agents", "observation_clean")][0]
@@ -398,7 +396,7 @@ def test_shared_source_consistent_across_agents():
 def test_shared_source_both_inside_and_default_draws():
     """A and B both inside: their relative rows do not move; the default offset has norm kappa_xy."""
     attack = SharedSourceAttack(radius=300.0, position=[50.0, 0.0])
-    t = GPSSpoofTransform(None, corruption_prob=1.0, attack=attack, seed=0)
+    t = airspace_spoof_transform(None, corruption_prob=1.0, attack=attack, seed=0)
     td, _ = _three_aircraft()
     td = t._call(td)
     d = td[OBS][0] - td[("agents", "observation_clean")][0]
@@ -407,7 +405,7 @@ def test_shared_source_both_inside_and_default_draws():
     assert torch.allclose(d[1, 0, :2], o) and torch.allclose(d[:2, 1, :2], torch.zeros(2, 2))
     # drawn spoofer position: at an active aircraft's true position, fixed for the episode
     attack2 = SharedSourceAttack(radius=10.0)
-    t2 = GPSSpoofTransform(None, corruption_prob=1.0, attack=attack2, seed=3)
+    t2 = airspace_spoof_transform(None, corruption_prob=1.0, attack=attack2, seed=3)
     for _ in range(2):
         td2, pos = _three_aircraft()
         t2._call(td2)

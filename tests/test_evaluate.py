@@ -9,7 +9,8 @@ import pytest
 
 from torchrl_suas.cli import main
 from torchrl_suas.runs.config import ConfigError, parse_config
-from torchrl_suas.recipes.evaluate import EvalConfig, run, summarise
+from torchrl_suas.analysis.tables import summarise
+from torchrl_suas.recipes.evaluate import EvalConfig, run
 
 
 def test_evaluate_writes_outputs(tmp_path):
@@ -157,7 +158,7 @@ def test_strongest_suite_outputs(tmp_path):
 
 
 def test_completed_fraction_is_against_no_control_on_the_same_episodes():
-    from torchrl_suas.recipes.evaluate import _efficiency
+    from torchrl_suas.evaluation.sweep import add_completed_fraction as _efficiency
 
     summary = [{"policy": "no_control", "R": 0.5, "completed_flights_mean": 20.0},
                {"policy": "robust", "R": 0.5, "completed_flights_mean": 15.0}]
@@ -183,7 +184,7 @@ def test_sampled_actions_are_reproducible_by_seed(tmp_path):
 
 
 def test_progress_moves_during_a_rollout():
-    from torchrl_suas.recipes.evaluate import PROGRESS_STEPS, evaluate_chunk
+    from torchrl_suas.evaluation.sweep import PROGRESS_STEPS, evaluate_chunk
 
     cfg = parse_config(EvalConfig, ["policy=nominal", "env.horizon=50", "corruption_probs=[0]", "episodes=3"])
     calls = []

@@ -10,6 +10,7 @@ from tensordict import TensorDict
 from torchrl.data import Binary, Categorical, Composite, Unbounded
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
+from torchrl_suas.envs import AirspaceEnv
 from torchrl_suas.models import (
     ACTION_KEY,
     INTRUDER_MASK_KEY,
@@ -329,8 +330,6 @@ def test_cuda_device():
 
 
 def test_real_env_rollout():
-    from torchrl_suas.envs import AirspaceEnv
-
     env = AirspaceEnv(batch_size=[2], seed=0)
     ac_env = make_actor_critic(env, **SMALL)
     assert ac_env.n_intruders == env.observation_spec[OBSERVATION_KEY].shape[-2] - 1

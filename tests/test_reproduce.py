@@ -73,7 +73,7 @@ def test_pipeline_progress_counts_stages_and_drops_skipped_ones(tmp_path):
 
 
 def test_claims_section_states_agree_and_differ():
-    from torchrl_suas.recipes.report import claims_section
+    from torchrl_suas.analysis.claims import claims_section
 
     def row(policy, r, nmac, sep, sem=0.1):
         return {"policy": policy, "R": r, "nmac_events_mean": nmac, "nmac_events_std": 0.0, "nmac_events_sem": sem,
@@ -93,7 +93,7 @@ def test_claims_section_states_agree_and_differ():
 
 
 def test_wide_table_has_one_column_per_policy():
-    from torchrl_suas.recipes.report import wide_table
+    from torchrl_suas.analysis.tables import wide_table
 
     summary = [{"policy": p, "R": r, "nmac_events_mean": m, "nmac_events_std": 0.5}
                for p, r, m in [("nominal", 0.0, 0.0), ("robust", 0.0, 1.0), ("nominal", 0.5, 2.0)]]
@@ -136,7 +136,8 @@ def test_reproduce_from_the_shipped_policies_of_two_seeds(tmp_path):
 
 
 def test_results_of_several_runs_combine_across_seeds(tmp_path, capsys):
-    from torchrl_suas.recipes.report import main, read_results_csv, write_results_csv
+    from torchrl_suas.analysis.tables import read_results_csv, write_results_csv
+    from torchrl_suas.experiments.report import main
 
     def row(nmac, sep):
         stats = {f"{m}_{s}": 0.0 for m in ("nmac_time", "los_events", "completed_flights", "mean_delay")

@@ -1,4 +1,4 @@
-"""Tests of the phase-2 robust-PPO recipe (torchrl_suas.recipes.robust): curriculum, warm start, resume."""
+"""Tests of the phase-2 robust-PPO recipe (torchrl_suas.recipes.robust): curriculum, warm start, resume, robust loss."""
 
 from __future__ import annotations
 

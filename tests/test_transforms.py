@@ -14,6 +14,8 @@ from torchrl.data import Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase, TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
+from torchrl_suas.envs import AirspaceEnv, ScenarioConfig
+from torchrl_suas.models import make_actor_critic
 from torchrl_suas.transforms import (
     ADV_OBS_KEY,
     CLEAN_OBS_KEY,
@@ -22,6 +24,8 @@ from torchrl_suas.transforms import (
     DragOffAttack,
     GPSSpoofTransform,
     airspace_kappa,
+    airspace_spoof_transform,
+    make_attack,
 )
 
 IMASK, MASK = ("agents", "intruder_mask"), ("agents", "mask")
@@ -124,7 +128,7 @@ def spoofed(b=3, n=4, m=2, env_seed=0, prob=0.5, horizon=None, **kwargs):
     kwargs.setdefault("seed", 0)
     teacher = kwargs.pop("teacher", td_critic(m))
     base = TinyAirspace(b, n, m, seed=env_seed, horizon=horizon)
-    return TransformedEnv(base, GPSSpoofTransform(teacher, corruption_prob=prob, **kwargs))
+    return TransformedEnv(base, airspace_spoof_transform(teacher, corruption_prob=prob, **kwargs))
 
 
 def fixed_policy(td):
@@ -382,7 +386,7 @@ def test_bad_inputs_raise():
         spoofed(kappa=torch.ones(3, 3, 6)).observation_spec  # kappa may not carry agent dims
     for r in (-0.1, 1.5, float("nan")):
         with pytest.raises(ValueError, match="corruption_prob"):
-            GPSSpoofTransform(None, corruption_prob=r)
+            airspace_spoof_transform(None, corruption_prob=r)
     env = spoofed()
     with pytest.raises(ValueError, match="corruption_prob"):
         env.transform.corruption_prob = torch.tensor([0.1, 0.2])  # B = 3
@@ -393,30 +397,51 @@ def test_bad_inputs_raise():
     with pytest.raises(ValueError, match="NaN"):
         env.transform._call(td)
     with pytest.raises(ValueError, match="observation key"):
-        GPSSpoofTransform(TensorDictModule(nn.Identity(), in_keys=["x"], out_keys=["v"]))
+        airspace_spoof_transform(TensorDictModule(nn.Identity(), in_keys=["x"], out_keys=["v"]))
     with pytest.raises(TypeError, match="teacher"):
-        GPSSpoofTransform(lambda x: x)
+        airspace_spoof_transform(lambda x: x)
     with pytest.raises(ValueError, match="critic"):
         spoofed(teacher=None).rollout(1, policy=fixed_policy)
 
 
+# --------------------------------------------------------------------------- generic defaults, airspace factory
+def test_generic_defaults_and_airspace_factory():
+    """GPSSpoofTransform needs kappa and reads no mask by default; airspace_spoof_transform adds the airspace's."""
+    with pytest.raises(TypeError, match="kappa"):
+        GPSSpoofTransform(None)
+    with pytest.raises(ValueError, match="kappa"):
+        GPSSpoofTransform(None, kappa=None)
+    generic = GPSSpoofTransform(None, kappa=0.05)
+    assert generic.agent_mask_key is None and generic.entry_mask_key is None
+    t = airspace_spoof_transform(None)
+    assert torch.equal(t.kappa, airspace_kappa()) and t.agent_mask_key == MASK and t.entry_mask_key == IMASK
+    assert torch.equal(airspace_spoof_transform(None, kappa_dg=30.0).kappa, airspace_kappa(kappa_dg=30.0))
+    assert torch.equal(airspace_spoof_transform(None, kappa=0.5).kappa, torch.tensor(0.5))
+    assert airspace_spoof_transform(None, entry_mask_key=None).entry_mask_key is None
+    with pytest.raises(ValueError, match="kappa"):
+        airspace_spoof_transform(None, kappa=0.5, kappa_dg=30.0)
+    # without the masks the padded slot is corrupted too; with them never
+    bare = TransformedEnv(TinyAirspace(), GPSSpoofTransform(None, kappa=airspace_kappa(), corruption_prob=1.0,
+                                                            attack="uniform", seed=0))
+    assert bare.reset()[CORRUPTED_KEY].all()
+    masked = TransformedEnv(TinyAirspace(), airspace_spoof_transform(None, corruption_prob=1.0, attack="uniform",
+                                                                     seed=0))
+    assert not masked.reset()[CORRUPTED_KEY][..., -1, :].any()
+
+
 # --------------------------------------------------------------------------- AirspaceEnv (lead's env)
 def _airspace():
-    from torchrl_suas.envs import AirspaceEnv, ScenarioConfig
-
     cfg = ScenarioConfig(n_slots=8, horizon=30, arrival_rate=1.0 / 30.0, min_headway=5.0)
     return AirspaceEnv(cfg, batch_size=[2], seed=0)
 
 
 def _paper_critic(env):
-    from torchrl_suas.models import make_actor_critic
-
     return make_actor_critic(env, hidden=16).critic
 
 
 def test_airspace_env_specs_and_collector():
     base = _airspace()
-    env = TransformedEnv(base, GPSSpoofTransform(_paper_critic(base), corruption_prob=0.5, seed=0))
+    env = TransformedEnv(base, airspace_spoof_transform(_paper_critic(base), corruption_prob=0.5, seed=0))
     check_env_specs(env)
     collector = Collector(env, policy=None, frames_per_batch=2 * 25, total_frames=2 * 25,
                           auto_register_policy_transforms=False)
@@ -435,7 +460,7 @@ def test_airspace_env_specs_and_collector():
 @pytest.mark.parametrize("attack", ["drag_off", "shared_source"])
 def test_airspace_env_persistent_attacks(attack):
     base = _airspace()
-    env = TransformedEnv(base, GPSSpoofTransform(None, corruption_prob=0.5, attack=attack, seed=0))
+    env = TransformedEnv(base, airspace_spoof_transform(None, corruption_prob=0.5, attack=attack, seed=0))
     check_env_specs(env)
     nxt = env.rollout(25)["next"]
     assert within_box(nxt, airspace_kappa())
@@ -470,8 +495,6 @@ def test_adversarial_observation_on_stored_batch_matches_rollout():
 
 def test_white_box_policy_kl_target_is_held_by_reference():
     """policy_kl against the evaluated policy: not frozen, mode unchanged, not in the env's state_dict."""
-    from torchrl_suas.transforms import make_attack
-
     policy = nn.Sequential(nn.Flatten(-2), nn.Linear(18, 3))
     env = spoofed(prob=1.0, teacher=None, attack=make_attack("policy_kl", policy=policy, steps=3))
     policy.train()

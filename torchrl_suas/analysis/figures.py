@@ -1,10 +1,15 @@
-"""Matplotlib figures of evaluation summaries (the paper's Figs. 3 and 5 layout)."""
+"""Matplotlib figures of evaluation summaries (the paper's Figs. 1, 3 and 5; Fig. 4, a rollout's
+snapshot, is :func:`torchrl_suas.experiments.report.figure_4`).
+
+matplotlib (and :mod:`torchrl_suas.envs.render`, which imports it) is imported inside the functions
+that draw: it is slow to import, and only a run that draws a figure needs it.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["plot_safety_vs_r"]
+__all__ = ["figure_1", "figure_3", "figure_5", "plot_safety_vs_r"]
 
 
 def _band(pts: list[dict], metric: str):
@@ -21,7 +26,7 @@ def plot_safety_vs_r(summary: list[dict], path: Path, title: str = "Safety under
                      label_key: str = "policy") -> Path:
     """NMAC events, minimum separation and delay vs R, one line per ``label_key`` value, with the
     mean's confidence band (never below zero for counts: a CI, not ± std)."""
-    import matplotlib
+    import matplotlib  # imported only to draw: slow to import, not needed to load the package
 
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
@@ -45,3 +50,25 @@ def plot_safety_vs_r(summary: list[dict], path: Path, title: str = "Safety under
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def figure_1(path: Path, scenario) -> Path:
+    """Fig. 1: the route network and vertiports of ``scenario``."""
+    from torchrl_suas.envs.render import route_map  # matplotlib: see the module docstring
+
+    fig = route_map(scenario)
+    fig.savefig(path, dpi=120)
+    return path
+
+
+def figure_3(summary: list[dict], path: Path) -> Path:
+    """Fig. 3: the nominal and robust policies' safety against R."""
+    subset = [s for s in summary if s["policy"] in ("nominal", "robust")]
+    return plot_safety_vs_r(subset, path, title="Fig. 3: nominal vs robust under first-order GPS corruption")
+
+
+def figure_5(summary: list[dict], path: Path) -> Path:
+    """Fig. 5: the ablation variants (``robust`` drawn as ``full``) against R."""
+    names = {"robust": "full", "inv_only": "inv_only", "anchor_only": "anchor_only", "neither": "neither"}
+    subset = [dict(s, policy=names[s["policy"]]) for s in summary if s["policy"] in names]
+    return plot_safety_vs_r(subset, path, title="Fig. 5: ablation of the invariance and anchor terms")

@@ -95,7 +95,7 @@ def interval_estimates(matrix: np.ndarray, reps: int = 2000, seed: int = 0, iqm:
     entries (the delay of an episode without a completed flight), and the IQM is NaN when there are
     any (or with ``iqm=False``).
     """
-    from rliable import metrics
+    from rliable import metrics  # rliable (and scipy) are imported on first use: slow to import, not needed to load the package
     from scipy.stats import trim_mean
 
     matrix = np.asarray(matrix, dtype=np.float64)
@@ -120,7 +120,7 @@ def probability_of_improvement(x: np.ndarray, y: np.ndarray, reps: int = 2000, s
     episodes. The bootstrap resamples the episodes (shared by X and Y: they are paired) and, within
     each, the training runs of X and of Y independently.
     """
-    from rliable import metrics
+    from rliable import metrics  # imported on first use, as above
 
     x, y = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
     if x.ndim != 2 or y.ndim != 2 or x.shape[1] != y.shape[1]:

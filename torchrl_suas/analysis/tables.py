@@ -4,7 +4,9 @@ A *cell* is one (policy, R, action mode, attack); its episodes may come from sev
 seeds. :func:`summarise` gives, per cell, the mean / std / standard error over all its episodes of
 every metric of :data:`SUMMARY_METRICS`, and, with ``ci=True``, the IQM and the mean of NMAC events
 and the mean minimum separation, delay and completed flights with 95% bootstrap CIs over training
-seeds and episodes (:mod:`torchrl_suas.analysis.stats`).
+seeds and episodes (:mod:`torchrl_suas.analysis.stats`). :func:`combine_seeds` pools the summaries
+of several runs (one training seed each) into one, and ``results.csv`` (:func:`write_results_csv`,
+:func:`read_results_csv`) holds such a summary.
 """
 
 from __future__ import annotations
@@ -18,9 +20,10 @@ import torch
 
 from torchrl_suas.analysis.stats import interval_estimates, probability_of_improvement, score_matrix, strongest
 
-__all__ = ["SUMMARY_METRICS", "TABLE_METRICS", "CI_METRICS", "add_statistics", "group_by_cell",
-           "group_by_policy_and_r", "improvements", "markdown_table", "read_episodes_csv", "strongest_rows",
-           "summarise", "write_csv"]
+__all__ = ["SUMMARY_METRICS", "TABLE_METRICS", "CI_METRICS", "add_statistics", "ci_table", "combine_seeds",
+           "group_by_cell", "group_by_policy_and_r", "improvements", "markdown_table", "read_episodes_csv",
+           "read_results_csv", "results_table", "strongest_rows", "summarise", "wide_table", "write_csv",
+           "write_results_csv"]
 
 SUMMARY_METRICS = ("nmac_events", "min_separation", "nmac_time", "los_events", "completed_flights", "mean_delay")
 TABLE_METRICS = ("nmac_events", "min_separation", "nmac_time", "completed_flights", "mean_delay")
@@ -81,6 +84,20 @@ def summarise(rows: list[dict], ci: bool = False, reps: int = 2000) -> list[dict
     return out
 
 
+def combine_seeds(per_seed: list[list[dict]]) -> list[dict]:
+    """One summary over seeds: with one seed, the per-episode mean ± std; with several, mean ± std
+    across the seeds' means (``seeds`` records how many)."""
+    if len(per_seed) == 1:
+        return [dict(s, seeds=1) for s in per_seed[0]]
+    out = []
+    for (policy, r), items in group_by_policy_and_r([s for summary in per_seed for s in summary]).items():
+        entry = {"policy": policy, "R": r, "episodes": sum(i["episodes"] for i in items), "seeds": len(items)}
+        for k in SUMMARY_METRICS:
+            add_statistics(entry, k, [i[f"{k}_mean"] for i in items])
+        out.append(entry)
+    return out
+
+
 def strongest_rows(rows: list[dict], order: list[str]) -> tuple[list[dict], list[dict]]:
     """``(strongest.csv rows, the episode rows of each cell's strongest attack relabelled
     attack="strongest")``, per (policy, train_seed, R, action_mode)."""
@@ -129,6 +146,36 @@ def markdown_table(summary: list[dict], metrics=TABLE_METRICS) -> str:
     return "\n".join(lines)
 
 
+def results_table(summary: list[dict], metrics=TABLE_METRICS) -> str:
+    """:func:`markdown_table` sorted by policy, then R."""
+    return markdown_table(sorted(summary, key=lambda s: (s["policy"], s["R"])), metrics)
+
+
+def wide_table(summary: list[dict], metric: str, policies=None, digits: int = 2) -> str:
+    """Markdown table of one metric (mean ± std), one row per R and one column per policy."""
+    policies = list(policies or dict.fromkeys(s["policy"] for s in summary))
+    cells = {(s["policy"], round(s["R"], 6)): s for s in summary}
+    grid = sorted({r for _, r in cells})
+    lines = ["| R | " + " | ".join(policies) + " |", "|---|" + "---|" * len(policies)]
+    for r in grid:
+        row = [f"{cells[p, r][f'{metric}_mean']:.{digits}f} ± {cells[p, r][f'{metric}_std']:.{digits}f}"
+               if (p, r) in cells else "" for p in policies]
+        lines.append(f"| {r:.2f} | " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
+def ci_table(cells: list[dict], mode: str, attack: str, fmt, policies=None) -> str:
+    """Markdown table, one row per R and one column per policy, of ``fmt(cell)`` for one
+    (action mode, attack)."""
+    chosen = [s for s in cells if s["action_mode"] == mode and s["attack"] == attack]
+    policies = [p for p in (policies or dict.fromkeys(s["policy"] for s in chosen)) if any(s["policy"] == p for s in chosen)]
+    by = {(s["policy"], round(s["R"], 6)): s for s in chosen}
+    lines = ["| R | " + " | ".join(policies) + " |", "|---|" + "---|" * len(policies)]
+    for r in sorted({r for _, r in by}):
+        lines.append(f"| {r:.2f} | " + " | ".join(fmt(by[p, r]) if (p, r) in by else "" for p in policies) + " |")
+    return "\n".join(lines)
+
+
 def write_csv(path: Path, rows: list[dict], fieldnames=None) -> None:
     """``rows`` as CSV (columns: ``fieldnames``, default the keys of the first row)."""
     with open(path, "w", newline="") as f:
@@ -151,3 +198,18 @@ def read_episodes_csv(path: Path, **override) -> list[dict]:
             parsed["train_seed"] = int(parsed["train_seed"])
         out.append({**parsed, **override})
     return out
+
+
+def write_results_csv(summary: list[dict], path: Path) -> None:
+    """``results.csv``: a (combined) summary sorted by policy, then R."""
+    keys = ["policy", "R", "episodes", "seeds"] + [f"{m}_{s}" for m in SUMMARY_METRICS for s in ("mean", "std", "sem")]
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(sorted(summary, key=lambda s: (s["policy"], s["R"])))
+
+
+def read_results_csv(path: Path) -> list[dict]:
+    """A ``results.csv`` / ``summary.csv`` back as summary rows (numbers as floats)."""
+    with open(path, newline="") as f:
+        return [{k: v if k == "policy" else float(v) for k, v in row.items()} for row in csv.DictReader(f)]

@@ -51,6 +51,11 @@ SUITE_PROTOCOLS = {
     "paper": {"attack": "first_order", "attack_target": "teacher"},
     "strongest": {"attacks": "strongest", "action_modes": ["greedy", "sampled"]},
 }
+#: Training seed k's sweep is seeded ``EVAL_SEED_BASE + EVAL_SEED_STRIDE * k``: seed 0 keeps
+#: ``evaluate``'s default ``eval_seed``, and each training seed is evaluated on other traffic (a
+#: rollout's seed is ``eval_seed`` plus its offset in the sweep, a multiple of ``max_batch``).
+EVAL_SEED_BASE = 20_000
+EVAL_SEED_STRIDE = 1000
 #: Seconds per unit of work on the 2-core reference machine (README, Performance), for the ETA only:
 #: per agent-transition of phase 1 / phase 2, and per simulated second of an evaluation episode.
 #: ``suite_<name>``: the evaluation's cost relative to the paper's protocol (``bench/suite_cost.py``).
@@ -167,7 +172,7 @@ def run_seed(cfg, root: Path, seed: int, given: dict[str, str] | None = None,
              **SUITE_PROTOCOLS[cfg.suite]}
     eval_common = {"device": cfg.device, "threads": cfg.threads, "progress": cfg.progress, "workers": cfg.workers,
                    "env": {**preset["eval_env"], **cfg.env},
-                   "eval_seed": 20_000 + 1000 * seed}
+                   "eval_seed": EVAL_SEED_BASE + EVAL_SEED_STRIDE * seed}
     evaluated = {k: v for k, v in checkpoints.items() if k in policies}
     records.append(evaluation_stage(f"seed{seed}/eval", folder / "eval", evaluated, teacher, sweep, eval_common,
                                     log=log, progress=progress))

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Iterator
 
 import torch
+from torchrl.record.loggers.csv import CSVLogger
 
 from torchrl_suas.runs.config import LoggerConfig, RecipeConfig, save_resolved
 from torchrl_suas.runs.run_folder import claim_run_dir, release_run_dir
@@ -45,10 +46,8 @@ def make_logger(cfg: LoggerConfig, run_dir: Path, exp_name: str):
     if cfg.backend == "none":
         return None
     if cfg.backend == "csv":
-        from torchrl.record.loggers.csv import CSVLogger
-
         return CSVLogger(exp_name=exp_name, log_dir=str(run_dir / "logs"))
-    from torchrl.record.loggers.wandb import WandbLogger
+    from torchrl.record.loggers.wandb import WandbLogger  # imported only when used: it needs wandb, an option
 
     return WandbLogger(exp_name=exp_name, save_dir=str(run_dir), project=cfg.project,
                        offline=cfg.wandb_mode == "offline", mode=cfg.wandb_mode)

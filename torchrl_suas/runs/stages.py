@@ -17,6 +17,8 @@ import time
 from pathlib import Path
 from typing import Any, Callable
 
+from tqdm.auto import tqdm
+
 from torchrl_suas.runs.config import with_added_defaults
 
 MARKER = "stage.json"
@@ -121,8 +123,6 @@ class PipelineProgress:
     """
 
     def __init__(self, plan: dict[str, float], enabled: bool = True, desc: str = "pipeline"):
-        from tqdm.auto import tqdm
-
         self.plan, self.desc = dict(plan), desc
         self.bar = tqdm(total=round(sum(self.plan.values())), desc=desc, unit="est-s", position=0, leave=True,
                         disable=not enabled, dynamic_ncols=True,

@@ -37,7 +37,7 @@ from torchrl_suas.losses import RobustClipPPOLoss
 from torchrl_suas.models import SUASActorCritic, make_actor_critic
 from torchrl_suas.models.loading import load_actor_critic
 from torchrl_suas.training.config import RobustConfig, TrainConfig
-from torchrl_suas.transforms import GPSSpoofTransform, airspace_kappa
+from torchrl_suas.transforms import airspace_spoof_transform
 
 __all__ = [
     "EnvFactory",
@@ -152,8 +152,8 @@ def make_robust_env(cfg: RobustConfig, num_envs: int | None = None, seed: int | 
     """``AirspaceEnv`` + ``GPSSpoofTransform`` whose gradient comes from the frozen teacher critic."""
     base = make_env(cfg, num_envs, seed)
     teacher = load_teacher(cfg, base)
-    spoof = GPSSpoofTransform(teacher.critic, kappa=airspace_kappa(kappa_dg=cfg.kappa_dg), corruption_prob=0.0,
-                              attack=cfg.attack, seed=cfg.seed if seed is None else seed)
+    spoof = airspace_spoof_transform(teacher.critic, kappa_dg=cfg.kappa_dg, corruption_prob=0.0,
+                                     attack=cfg.attack, seed=cfg.seed if seed is None else seed)
     return TransformedEnv(base, spoof)
 
 

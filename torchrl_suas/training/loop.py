@@ -21,17 +21,15 @@ only on that seed, the policy weights and the global torch RNG (action sampling)
 written only at episode boundaries (the first boundary at or after every ``checkpoint_every``
 iterations) and at the end, and hold the model, optimiser, value normaliser, global RNG states
 (torch, numpy, python; the replay sampler uses the global torch RNG), counters, hook states and the
-resolved config. Resuming from a
-periodic checkpoint therefore reproduces the uninterrupted run bit for bit on CPU (single-process
+resolved config. Resuming from a periodic checkpoint therefore reproduces the uninterrupted run bit for bit on CPU (single-process
 collector; with ``collector_workers > 1`` action sampling happens in worker processes whose RNGs are
 not checkpointed). A resume from a mid-episode (final) checkpoint starts a new episode.
 
-Reuse (phase 2). :func:`train` takes an ``env_factory`` (e.g. appending a GPSSpoofTransform), a
-``loss_factory`` (e.g. :class:`~torchrl_suas.losses.RobustClipPPOLoss` via :func:`~torchrl_suas.training.builders.make_robust_loss`) and
-:class:`TrainHook` objects (e.g. a curriculum setting ``corruption_prob`` in
-:meth:`TrainHook.on_iteration_start`); the loop, checkpoints, resume, logging and progress bar are
-shared. A hook that should survive a resume exactly must be a function of ``ctx.state`` or save its
-own state in :meth:`TrainHook.state_dict`.
+Reuse (phase 2, :mod:`torchrl_suas.training.phases`). :func:`train` takes an ``env_factory`` (e.g.
+appending a GPSSpoofTransform), a ``loss_factory`` (e.g.
+:func:`~torchrl_suas.training.builders.make_robust_loss`) and :class:`TrainHook` objects (e.g. the
+curriculum setting ``corruption_prob`` in :meth:`TrainHook.on_iteration_start`); the loop,
+checkpoints, resume, logging and progress bar are shared.
 """
 
 from __future__ import annotations
@@ -53,6 +51,7 @@ from torchrl.envs import EnvBase
 from torchrl.modules import ValueNorm
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
+from tqdm.auto import tqdm
 
 from torchrl_suas.envs.keys import MASK_KEY, REWARD_KEY
 from torchrl_suas.io.checkpoint import CheckpointError, load_state_dict_checked, set_rng_state
@@ -236,8 +235,6 @@ class TrainHook:
 
 
 def _progress(cfg: TrainConfig, initial: int):
-    from tqdm.auto import tqdm
-
     return tqdm(total=cfg.total_agent_transitions, initial=min(initial, cfg.total_agent_transitions),
                 unit="agent-step", unit_scale=True, dynamic_ncols=True, disable=not cfg.progress,
                 desc="train")

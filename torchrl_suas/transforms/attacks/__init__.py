@@ -2,7 +2,8 @@
 
 Every attack respects the box of ``eq:uncertainty_set``, ``|Xi - S| <= kappa`` entrywise, on the
 ``kappa`` it is given; :class:`~torchrl_suas.transforms.GPSSpoofTransform` passes a kappa that is 0
-on padded aircraft slots and absent intruder rows, so those entries are never changed.
+on padded aircraft slots and absent intruder rows (given its mask keys, as
+:func:`~torchrl_suas.transforms.airspace_spoof_transform` does), so those entries are never changed.
 
 ========================  ==================================================================
 name                      attack
