@@ -145,7 +145,7 @@ def test_train_says_where_its_run_folder_is(runs, capsys):
 
 
 def test_a_finished_stage_whose_checkpoint_has_another_budget_is_rerun(runs):
-    from torchrl_suas.recipes.pipeline import _checkpoint_matches
+    from torchrl_suas.experiments.pipeline import _checkpoint_matches
     from torchrl_suas.training import TrainConfig
 
     final = runs / "base" / "checkpoints" / "final.pt"

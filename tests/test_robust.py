@@ -9,7 +9,6 @@ from pathlib import Path
 import pytest
 import torch
 
-from torchrl_suas.io.checkpoint import load_checkpoint
 from torchrl_suas.losses import RobustClipPPOLoss
 from torchrl_suas.recipes.robust import run
 from torchrl_suas.training import CurriculumHook, RobustConfig, curriculum_value
@@ -17,13 +16,7 @@ from torchrl_suas.recipes.train import TrainConfig
 from torchrl_suas.recipes.train import run as train_run
 from torchrl_suas.runs.config import ConfigError, parse_config
 
-# The CI-sized scenario of tests/test_train.py: 8 slots, dense traffic, 40-step episodes, 2 airspaces,
-# 20 steps per iteration, so an episode boundary falls every 2 iterations.
-TINY = [
-    "num_envs=2", "rollout_steps=20", "env.horizon=40", "env.n_slots=8", "env.min_headway=2",
-    "env.arrival_rate=0.3", "epochs=2", "minibatch_size=64", "model.hidden=16", "model.heads=2",
-    "progress=false", "threads=1",
-]
+from tiny import TINY, assert_state_equal, model_state
 
 
 @pytest.fixture(scope="module")
@@ -50,25 +43,6 @@ def scalars(run_dir, name):
 def f32(values):
     """``values`` as logged: the transform holds ``corruption_prob`` as a float32 tensor."""
     return [float(torch.tensor(float(v), dtype=torch.float32)) for v in values]
-
-
-def model_state(path):
-    return load_checkpoint(path)["state"]
-
-
-def assert_state_equal(a, b):
-    if isinstance(a, torch.Tensor):
-        assert isinstance(b, torch.Tensor) and a.dtype == b.dtype and torch.equal(a, b)
-    elif isinstance(a, dict):
-        assert a.keys() == b.keys()
-        for k in a:
-            assert_state_equal(a[k], b[k])
-    elif isinstance(a, (list, tuple)):
-        assert len(a) == len(b)
-        for x, y in zip(a, b):
-            assert_state_equal(x, y)
-    else:
-        assert a == b
 
 
 # ------------------------------------------------------------------------------------ curriculum

@@ -17,9 +17,7 @@ from torchrl_suas.recipes.train import run
 from torchrl_suas.training import TrainConfig, make_env, make_loss, make_model, make_optimizer, ppo_update
 from torchrl_suas.training import entropy_coeff_at, policy_statistics, term_gradient_norms
 
-TINY = ["num_envs=2", "rollout_steps=20", "env.horizon=40", "env.n_slots=8", "env.min_headway=2",
-        "env.arrival_rate=0.3", "epochs=2", "minibatch_size=64", "model.hidden=16", "model.heads=2",
-        "progress=false", "threads=1"]
+from tiny import TINY
 
 
 def _batch(logits, action, mask, intruders):

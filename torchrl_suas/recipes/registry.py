@@ -32,4 +32,6 @@ RECIPES = {
                      "Fig. 5: train and evaluate the invariance/anchor ablation variants"),
     "reproduce": Recipe("torchrl_suas.recipes.reproduce", "ReproduceConfig",
                         "the paper end to end: phase 1, phase 2, ablations, sweeps, figures, report"),
+    "export": Recipe("torchrl_suas.recipes.export", "ExportConfig",
+                     "the actor as ONNX (onnxruntime-checked) or torch.export, for onboard inference"),
 }
