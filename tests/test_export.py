@@ -76,7 +76,9 @@ def test_onnx_matches_the_torch_policy_on_shipped_policies(exported, name):
         np.testing.assert_array_equal(logits.argmax(-1), expected[rows])
     inputs = {i.name: (i.shape, i.type) for i in session.get_inputs()}
     assert inputs == {"observation": (["n", 6, 6], "tensor(float)"), "intruder_mask": (["n", 6], "tensor(bool)")}
-    props = {p.key: p.value for p in onnx.load(str(path)).metadata_props}
+    proto = onnx.load(str(path))
+    props = {p.key: p.value for p in proto.metadata_props}
+    assert not any(node.metadata_props for node in proto.graph.node)  # no stack traces with local paths
     assert props["torchrl_suas.policy"] == name and "-2.57, 0, 2.57 m/s" in props["torchrl_suas.output"]
 
 

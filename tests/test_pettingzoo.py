@@ -3,6 +3,7 @@ TorchRL round trip (``PettingZooWrapper`` + shipped policy + GPS spoofing) again
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 
@@ -201,41 +202,45 @@ def test_torchrl_wrapper_default_grouping():
     assert float(td["next", "uas", "info", "nmac_events"].sum()) == 2 * pz.episode_metrics()["nmac_events"]
 
 
-def nominal_rollouts(corruption_prob: float, seed: int, episodes: int):
-    """Greedy nominal policy under the first-order GPS spoofing attack, through ``to_torchrl`` and on
-    ``AirspaceEnv``: the per-episode metrics of both."""
-    pz = make_env(seed=seed)
+@pytest.fixture
+def one_thread():
+    """The policy's small matmuls run faster on one thread than on two contended ones."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+def test_round_trip_nominal_policy_under_spoofing_is_exact(one_thread):
+    """The shipped nominal policy (greedy) through ``to_torchrl`` with ``airspace_spoof_transform`` on
+    top, against ``AirspaceEnv`` with the same seed, two episodes in a row: R = 1 (every aircraft
+    spoofed on every step by the first-order attack), then R = 0. The attack and the greedy policy are
+    deterministic and the traffic comes from the same seeded core, so the per-episode NMAC events (and
+    every other metric) are equal exactly. (For 0 < R < 1 or sampled actions the corruption and
+    action draws are laid out per agent here and per slot in ``AirspaceEnv``: equal in distribution
+    only.)"""
+    cfg = dataclasses.replace(CFG, horizon=120)  # 30 possible agents: the wrapper's cost is per agent
+    pz = AirspaceParallelEnv(cfg, seed=11)
     wrapped = to_torchrl(pz)
     model = pretrained.load("nominal", wrapped)
     policy = ActiveAgentsPolicy(model.policy)  # reads ("agents", "mask"): the wrapper's live agents
-    wrapped.append_transform(airspace_spoof_transform(model.critic, corruption_prob=corruption_prob, seed=0))
-    core = TransformedEnv(AirspaceEnv(CFG, seed=seed),
-                          airspace_spoof_transform(model.critic, corruption_prob=corruption_prob, seed=0))
+    spoof = airspace_spoof_transform(model.critic, corruption_prob=1.0, seed=0)
+    wrapped.append_transform(spoof)
+    ref_spoof = airspace_spoof_transform(model.critic, corruption_prob=1.0, seed=0)
+    core = TransformedEnv(AirspaceEnv(cfg, seed=11), ref_spoof)
     got, expected = [], []
     with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
-        td = wrapped.reset(seed=seed)
-        for _ in range(episodes):
+        td = wrapped.reset(seed=11)
+        for r in (1.0, 0.0):
+            spoof.corruption_prob = ref_spoof.corruption_prob = r
             roll = wrapped.rollout(1000, policy, auto_reset=False, tensordict=td)
-            assert roll["next", "done"][-1].all()
-            assert roll["next", *CORRUPTED_KEY][roll["next", *MASK_KEY]].all() == (corruption_prob == 1.0)
+            assert roll["next", "done"][-1].all() and not roll["next", "done"][:-1].any()
+            corrupted = roll["next", *CORRUPTED_KEY][roll["next", *MASK_KEY]]
+            assert corrupted.numel() and bool(corrupted.all() if r == 1.0 else not corrupted.any())
             got.append(pz.episode_metrics())
             ref = core.rollout(1000, policy)
             expected.append({k: float(v[0, -1]) for k, v in ref["next", "episode"].items()})
             td = wrapped.reset()
-    return got, expected
-
-
-def test_round_trip_nominal_policy_under_spoofing_exact():
-    """R = 1 (every aircraft spoofed every step), greedy actions, two episodes: the first-order attack
-    and the policy are deterministic, and the traffic comes from the same seeded core, so the NMAC
-    events (and every other metric) are equal exactly, episode by episode."""
-    got, expected = nominal_rollouts(corruption_prob=1.0, seed=11, episodes=2)
     assert [m["nmac_events"] for m in got] == [m["nmac_events"] for m in expected]
     assert all(same_metrics(a, b) for a, b in zip(got, expected)), (got, expected)
-    assert sum(m["nmac_events"] for m in expected) > 0
-
-
-def test_round_trip_nominal_policy_clean_exact():
-    """R = 0: the same policy without corruption, one episode, exactly equal."""
-    got, expected = nominal_rollouts(corruption_prob=0.0, seed=12, episodes=1)
-    assert same_metrics(got[0], expected[0]), (got, expected)
+    assert expected[0]["nmac_events"] > 0

@@ -22,26 +22,18 @@ from pathlib import Path
 from typing import Optional
 
 from torchrl_suas.envs import ScenarioConfig
-from torchrl_suas.evaluation.config import PAPER_GRID, SUITE_EPISODES, SUITE_GRID
+from torchrl_suas.evaluation.config import SUITE_EPISODES, SUITE_GRID
 from torchrl_suas.experiments.pipeline import VARIANTS, evaluation_stage, training_stage
 from torchrl_suas.pretrained import available, shipped_path
+from torchrl_suas.runs.compose import load_presets
 from torchrl_suas.runs.config import RecipeConfig, check
 
 __all__ = ["PRESETS", "POLICIES", "SUITE_PROTOCOLS", "ReproduceConfig", "stage_plan", "run_seed", "preset_policies",
            "shipped_seeds", "shipped_policies", "log"]
 
-PRESETS = {
-    # a smoke run: minutes on 2 cores; its numbers are not the paper's
-    "quick": dict(seeds=[0], total_agent_transitions=3000, episodes=2, corruption_probs=[0.0, 0.5, 1.0],
-                  train={"num_envs": 4, "rollout_steps": 50}, train_env={"horizon": 200}, eval_env={"horizon": 300}),
-    # the paper's budgets (Section IV): 2e6 agent-transitions per phase, 100 episodes per R, R grid step 0.05
-    "paper": dict(seeds=[0, 1, 2], total_agent_transitions=2_000_000, episodes=100, corruption_probs=PAPER_GRID,
-                  train={}, train_env={}, eval_env={}),
-    # ours, from docs/training-dynamics.md: the paper preset with c_H = 0.01 in both phases (the
-    # paper's c_H = 0.1 keeps every policy near uniform); nominal, robust and adversarial PPO alone
-    "tuned": dict(seeds=[0, 1, 2, 3, 4], total_agent_transitions=2_000_000, episodes=100, corruption_probs=PAPER_GRID,
-                  train={"entropy_coeff": 0.01}, train_env={}, eval_env={}, variants=["neither"], shipped="_tuned"),
-}
+#: The presets (``conf/preset/<name>.yaml``): ``quick`` (a smoke run), ``paper`` (the paper's
+#: budgets and grid) and ``tuned`` (ours: c_H = 0.01, see docs/training-dynamics.md).
+PRESETS = load_presets()
 #: Defaults of the optional preset keys: the ablation variants trained besides ``robust`` and the
 #: suffix of the preset's shipped policy names (``robust`` + ``_tuned`` + ``_seed<k>`` for k > 0).
 PRESET_DEFAULTS = {"variants": ["inv_only", "anchor_only", "neither"], "shipped": ""}

@@ -158,12 +158,15 @@ def export_onnx(model: SUASActorCritic, path: str | os.PathLike, observation: to
                 intruder_mask: torch.Tensor, metadata: dict[str, str] | None = None) -> Path:
     """Write the actor of ``model`` as one ONNX file (opset :data:`ONNX_OPSET`, weights inside) at ``path``,
     traced on the example rows ``observation`` / ``intruder_mask`` with a dynamic ``n``; ``metadata``
-    goes into the model's ``metadata_props``. Not atomic by itself (:func:`export_actor` is)."""
+    goes into the model's ``metadata_props``, the exporter's per-node debug records (source paths and
+    stack traces) are dropped. Not atomic by itself (:func:`export_actor` is)."""
     module = ActorLogits(model).eval()
     with torch.no_grad(), _quiet_exporter():
         program = torch.onnx.export(module, _example(observation, intruder_mask), dynamo=True,
                                     dynamic_shapes=_dynamic_shapes(), input_names=list(INPUT_NAMES),
                                     output_names=[OUTPUT_NAME], opset_version=ONNX_OPSET, verbose=False)
+        for node in program.model.graph.all_nodes():  # debug info: stack traces with this machine's paths
+            node.metadata_props.clear()
         program.model.metadata_props.update({str(k): str(v) for k, v in (metadata or {}).items()})
         program.save(str(path), external_data=False)
     return Path(path)

@@ -119,14 +119,15 @@ def scenario(cfg: RecipeConfig) -> ScenarioConfig:
         raise ConfigError(str(err).replace("ScenarioConfig.", "env.")) from None
 
 
-def parse_config(schema: type, overrides: list[str] | tuple[str, ...] = ()):
-    """Merge Hydra-style ``key=value`` overrides into ``schema`` and return a validated instance."""
+def parse_config(schema: type, overrides: list[str] | tuple[str, ...] = (), values: dict | None = None):
+    """Merge ``values`` (e.g. a YAML file's) and then Hydra-style ``key=value`` overrides into
+    ``schema``, and return a validated instance."""
     base = OmegaConf.structured(schema)
     bad = [o for o in overrides if "=" not in o]
     if bad:
         raise ConfigError(f"override {bad[0]!r}: expected key=value (e.g. episodes=20)")
     try:
-        merged = OmegaConf.merge(base, OmegaConf.from_dotlist(list(overrides)))
+        merged = OmegaConf.merge(base, values or {}, OmegaConf.from_dotlist(list(overrides)))
         return OmegaConf.to_object(merged)
     except OmegaConfBaseException as err:
         key = getattr(err, "full_key", None) or "config"

@@ -73,7 +73,8 @@ def move_aside(path: Path) -> Path:
     raise RunFolderError(f"run_dir: cannot move {path} aside (too many {path.name}.old-{stamp}-* folders)")
 
 
-def _new_default(recipe: str) -> Path:
+def new_default_folder(recipe: str) -> Path:
+    """Create and return a fresh ``outputs/<recipe>/<timestamp>[-k]`` folder (atomic: ``mkdir`` either makes it or fails)."""
     root = Path("outputs") / recipe
     root.mkdir(parents=True, exist_ok=True)
     stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
@@ -111,7 +112,7 @@ def claim_run_dir(run_dir: str, recipe: str, *, continues: bool = False, overwri
     process already owns returns it unchanged.
     """
     if not run_dir:
-        path = _new_default(recipe)
+        path = new_default_folder(recipe)
     else:
         path = Path(run_dir)
         if path.resolve() in _HELD:

@@ -1,0 +1,52 @@
+# torchrl-suas robust: phase 2: robust PPO under R-contamination with the KL terms (Algorithm 1)
+# The defaults of the recipe's schema (torchrl_suas.recipes.robust.RobustConfig), which validates every value.
+# Copy this file, edit it, and run it with: torchrl-suas robust --config-dir <dir> --config-name <file>
+run_dir: ''
+overwrite: false
+seed: 0
+device: cpu
+threads: 0
+progress: true
+env: {}
+logger:
+  backend: csv
+  project: torchrl-suas
+  wandb_mode: offline
+total_agent_transitions: 2000000
+max_iterations: 0
+num_envs: 16
+rollout_steps: 100
+collector_workers: 1
+epochs: 8
+minibatch_size: 1024
+lr: 0.00025
+gamma: 0.99
+lmbda: 0.95
+clip_epsilon: 0.2
+critic_coeff: 0.5
+entropy_coeff: 0.1
+loss_critic_type: l2
+max_grad_norm: 1.0
+entropy_schedule: constant
+normalize_advantage: true
+value_norm: true
+value_norm_decay: 0.9
+model: {}
+checkpoint_every: 0
+resume: ''
+fork: false
+teacher: ''
+lambda_inv: 0.01
+lambda_anchor: 0.01
+inv_grad_through_clean: true
+curriculum:
+- 0.0
+- 0.05
+- 0.15
+- 0.25
+- 0.35
+- 0.5
+curriculum_mode: staged
+attack: first_order
+kappa_dg: 60.0
+warm_start: false

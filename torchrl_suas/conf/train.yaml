@@ -1,0 +1,37 @@
+# torchrl-suas train: phase 1: PPO training of the nominal teacher (R = 0)
+# The defaults of the recipe's schema (torchrl_suas.recipes.train.TrainConfig), which validates every value.
+# Copy this file, edit it, and run it with: torchrl-suas train --config-dir <dir> --config-name <file>
+run_dir: ''
+overwrite: false
+seed: 0
+device: cpu
+threads: 0
+progress: true
+env: {}
+logger:
+  backend: csv
+  project: torchrl-suas
+  wandb_mode: offline
+total_agent_transitions: 2000000
+max_iterations: 0
+num_envs: 16
+rollout_steps: 100
+collector_workers: 1
+epochs: 8
+minibatch_size: 1024
+lr: 0.00025
+gamma: 0.99
+lmbda: 0.95
+clip_epsilon: 0.2
+critic_coeff: 0.5
+entropy_coeff: 0.1
+loss_critic_type: l2
+max_grad_norm: 1.0
+entropy_schedule: constant
+normalize_advantage: true
+value_norm: true
+value_norm_decay: 0.9
+model: {}
+checkpoint_every: 0
+resume: ''
+fork: false
