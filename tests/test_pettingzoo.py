@@ -17,7 +17,7 @@ from torchrl.envs.utils import ExplorationType, check_env_specs, set_exploration
 
 from torchrl_suas import pretrained
 from torchrl_suas.envs import AirspaceEnv, Route, RouteNetwork, ScenarioConfig
-from torchrl_suas.envs.keys import ACTION_KEY, CORRUPTED_KEY, MASK_KEY, REWARD_KEY
+from torchrl_suas.envs.keys import ACTION_KEY, CORRUPTED_KEY, INTRUDER_MASK_KEY, MASK_KEY, OBS_KEY, REWARD_KEY
 from torchrl_suas.envs.pettingzoo import INFO_KEYS, AirspaceParallelEnv, max_flights, to_torchrl
 from torchrl_suas.models.compact import ActiveAgentsPolicy
 from torchrl_suas.transforms import airspace_spoof_transform
@@ -126,7 +126,7 @@ def test_agent_lifecycle():
     env = make_env(seed=3)
     obs, _ = env.reset()
     assert env.agents and env.agents[0] == "uas_0"
-    live, finished, born = set(env.agents), set(), list(env.agents)
+    live, finished, born, slot_of = set(env.agents), set(), list(env.agents), {}
     saw_terminated = saw_truncated = False
     for i, agent in enumerate(env.possible_agents):
         env.action_space(agent).seed(i)
@@ -150,9 +150,11 @@ def test_agent_lifecycle():
             slot = int(np.flatnonzero((env.core.flight_id[0] == int(a.split("_")[1])).numpy()
                                       & env.core.active[0].numpy())[0])
             assert np.allclose(obs[a]["observation"][0, :2], env.core.pos[0, slot].numpy())
+            assert slot_of.setdefault(a, slot) == slot
     assert born == [f"uas_{k}" for k in range(len(born))]  # names in arrival order, each once
     assert saw_terminated and saw_truncated and float(env.core.time[0]) >= CFG.horizon
     assert len(born) <= len(env.possible_agents)
+    assert len(set(slot_of.values())) < len(slot_of)  # slots were reused, each time by a new agent
 
 
 def test_step_rejects_bad_calls():
@@ -172,7 +174,8 @@ def test_render_rgb_array():
     frame = env.render()
     assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
     assert frame.std() > 0
-    assert make_env().render() is None
+    with pytest.warns(UserWarning, match="render_mode"):
+        assert make_env().render() is None
 
 
 # --------------------------------------------------------------------------- same as AirspaceEnv
@@ -200,6 +203,20 @@ def test_torchrl_wrapper_default_grouping():
     assert td["next", "done"][-1].all() and not td["next", "done"][:-1].any()
     assert float(pz.core.time[0]) >= CFG.horizon
     assert float(td["next", "uas", "info", "nmac_events"].sum()) == 2 * pz.episode_metrics()["nmac_events"]
+
+
+def test_to_torchrl_gives_the_package_keys():
+    pz = make_env(seed=5)
+    env = to_torchrl(pz)
+    check_env_specs(env)
+    n = len(pz.possible_agents)
+    spec = env.observation_spec
+    assert spec[OBS_KEY].shape == (n, 6, 6) and spec[INTRUDER_MASK_KEY].dtype == torch.bool
+    assert spec[MASK_KEY].shape == (n,) and env.full_action_spec[ACTION_KEY].space.n == 3
+    td = env.reset(seed=5)
+    live = [pz.possible_agents.index(a) for a in pz.agents]
+    assert td[MASK_KEY].nonzero().flatten().tolist() == live
+    assert td[INTRUDER_MASK_KEY][:, 0].nonzero().flatten().tolist() == live
 
 
 @pytest.fixture

@@ -13,7 +13,8 @@ Agents
     by a later flight is a new agent.
 
 The agent bound (``possible_agents``)
-    ``n_routes * ceil(horizon / max(min_headway, dt))``. On one route, two spawns are at least
+    ``n_routes * ceil(horizon / max(min_headway, dt))``, i.e. routes x ceil(horizon / min_headway)
+    whenever the headway is at least one step (the paper's 30 s vs dt = 1 s). On one route, two spawns are at least
     ``min_headway`` apart (the core draws ``min_headway + Exp`` and floors a deferred arrival's
     successor at ``spawn time + min_headway``) and at least one step apart (one spawn per route per
     step). The exposed spawns fall at times in ``[dt, horizon)``, an interval shorter than
@@ -183,7 +184,7 @@ class AirspaceParallelEnv(ParallelEnv):
         """``(slot, agent)`` of the flights that spawned on the core step ``out``, in arrival order."""
         if out["truncated"]:
             return []  # a flight spawning on the horizon step never acts: not an agent
-        new = [(int(out["flight"][s]), s) for s in np.flatnonzero(out["active"]) if s not in self._slot_agent]
+        new = [(int(out["flight"][s]), int(s)) for s in np.flatnonzero(out["active"]) if int(s) not in self._slot_agent]
         born = []
         for flight, slot in sorted(new):
             if flight >= len(self.possible_agents):  # cannot happen under the bound (module docstring)
