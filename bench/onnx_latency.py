@@ -19,7 +19,8 @@ import numpy as np
 import onnxruntime as ort
 
 from torchrl_suas import pretrained
-from torchrl_suas.models.export import INPUT_NAMES, OUTPUT_NAME, actor_parameters, export_actor, reference_rows
+from torchrl_suas.models.export import INPUT_NAMES, OUTPUT_NAME, actor_parameters, export_actor
+from torchrl_suas.pretrained import reference_rows
 
 
 def latency(session: ort.InferenceSession, observation: np.ndarray, mask: np.ndarray, repeats: int) -> float:

@@ -21,7 +21,8 @@ from torchrl_suas.envs import AirspaceEnv, ScenarioConfig
 from torchrl_suas.io.checkpoint import save_checkpoint
 from torchrl_suas.models import export as export_lib
 from torchrl_suas.models import make_actor_critic
-from torchrl_suas.models.export import ExportCheck, check_onnx, reference_rows
+from torchrl_suas.models.export import ExportCheck, check_onnx
+from torchrl_suas.pretrained import reference_rows
 from torchrl_suas.models.loading import checkpoint_metadata
 
 ROOT = Path(__file__).resolve().parents[1]

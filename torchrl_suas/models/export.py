@@ -38,11 +38,11 @@ from tensordict import TensorDict
 from torch import nn
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from torchrl_suas.envs.keys import ACTION_KEY, INTRUDER_MASK_KEY, LOGITS_KEY, MASK_KEY, OBSERVATION_KEY
+from torchrl_suas.envs.keys import ACTION_KEY, INTRUDER_MASK_KEY, LOGITS_KEY, OBSERVATION_KEY
 from torchrl_suas.models.actor_critic import SUASActorCritic
 
 __all__ = ["FORMATS", "INPUT_NAMES", "OUTPUT_NAME", "ONNX_OPSET", "SPEED_COMMANDS", "EXPORT_PACKAGES",
-           "ActorLogits", "ExportCheck", "missing_packages", "active_rows", "reference_rows", "actor_parameters",
+           "ActorLogits", "ExportCheck", "missing_packages", "actor_parameters",
            "export_onnx", "export_pt2", "check_onnx", "check_pt2", "export_actor"]
 
 FORMATS = ("onnx", "pt2")
@@ -97,29 +97,6 @@ class ExportCheck:
 def missing_packages(fmt: str) -> list[str]:
     """The packages of the ``[export]`` extra that format ``fmt`` needs and this environment lacks."""
     return [p for p in EXPORT_PACKAGES if importlib.util.find_spec(p) is None] if fmt == "onnx" else []
-
-
-def active_rows(batch: dict) -> tuple[torch.Tensor, torch.Tensor]:
-    """``(observation [n, 1+m, 6], intruder_mask [n, 1+m])`` of the active aircraft of a batch laid out
-    like ``reference_batch.pt`` (``observation`` ``[B, N, 1+m, 6]``, ``intruder_mask``, ``mask`` ``[B, N]``)."""
-    mask = batch[MASK_KEY[-1]]
-    return batch[OBSERVATION_KEY[-1]][mask], batch[INTRUDER_MASK_KEY[-1]][mask]
-
-
-def reference_rows(scenario=None, steps: int = 400, seed: int = 0) -> tuple[torch.Tensor, torch.Tensor]:
-    """Real observation rows to check an export on: the active aircraft of the shipped
-    ``reference_batch.pt`` when its ``1+m`` rows fit ``scenario`` (default: the paper's), else of the same
-    recipe in ``scenario`` (no-control traffic of 2 airspaces after ``steps`` steps, ``seed``)."""
-    from torchrl_suas.envs import AirspaceEnv, NoControlPolicy, ScenarioConfig
-    from torchrl_suas.pretrained import REFERENCE_BATCH
-
-    scenario = scenario or ScenarioConfig()
-    batch = torch.load(REFERENCE_BATCH, weights_only=True)
-    if batch[OBSERVATION_KEY[-1]].shape[-2] != 1 + scenario.max_intruders:
-        env = AirspaceEnv(scenario, batch_size=[2], seed=seed)
-        td = env.rollout(max(1, min(steps, scenario.horizon - 1)), NoControlPolicy(), break_when_any_done=False)
-        batch = {key[-1]: td.get(("next",) + key)[:, -1] for key in (OBSERVATION_KEY, INTRUDER_MASK_KEY, MASK_KEY)}
-    return active_rows(batch)
 
 
 def actor_parameters(model: SUASActorCritic) -> int:

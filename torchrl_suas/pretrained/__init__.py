@@ -27,14 +27,14 @@ import torch
 from tensordict import TensorDict
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from torchrl_suas.envs import AirspaceEnv
-from torchrl_suas.envs.keys import ACTION_KEY, AGENTS
+from torchrl_suas.envs import AirspaceEnv, NoControlPolicy, ScenarioConfig
+from torchrl_suas.envs.keys import ACTION_KEY, AGENTS, INTRUDER_MASK_KEY, MASK_KEY, OBS_KEY
 from torchrl_suas.io.checkpoint import resolve_checkpoint
 from torchrl_suas.models.actor_critic import SUASActorCritic
 from torchrl_suas.models.loading import load_actor_critic
 
 __all__ = ["PRETRAINED_DIR", "REFERENCE_BATCH", "REFERENCE_KEYS", "available", "shipped_path", "policy_path",
-           "info", "load", "greedy_actions"]
+           "info", "load", "greedy_actions", "reference_rows"]
 
 PRETRAINED_DIR = Path(__file__).resolve().parent
 REFERENCE_BATCH = PRETRAINED_DIR / "reference_batch.pt"
@@ -81,3 +81,18 @@ def greedy_actions(model, batch: dict) -> list:
     with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
         actions = model.policy(td)[ACTION_KEY]
     return actions.masked_fill(~batch["mask"], -1).tolist()
+
+
+def reference_rows(scenario: ScenarioConfig | None = None, steps: int = 400,
+                   seed: int = 0) -> tuple[torch.Tensor, torch.Tensor]:
+    """``(observation [n, 1+m, 6], intruder_mask [n, 1+m])`` of real aircraft, to check an exported actor
+    on: the active aircraft of ``reference_batch.pt`` when its ``1+m`` rows fit ``scenario`` (default:
+    the paper's), else of no-control traffic in ``scenario`` (2 airspaces after ``steps`` steps, ``seed``)."""
+    scenario = scenario or ScenarioConfig()
+    batch = torch.load(REFERENCE_BATCH, weights_only=True)
+    if batch["observation"].shape[-2] != 1 + scenario.max_intruders:
+        env = AirspaceEnv(scenario, batch_size=[2], seed=seed)
+        td = env.rollout(max(1, min(steps, scenario.horizon - 1)), NoControlPolicy(), break_when_any_done=False)
+        batch = {key[-1]: td.get(("next",) + key)[:, -1] for key in (OBS_KEY, INTRUDER_MASK_KEY, MASK_KEY)}
+    mask = batch["mask"]
+    return batch["observation"][mask], batch["intruder_mask"][mask]

@@ -23,8 +23,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from torchrl_suas.models.export import (FORMATS, INPUT_NAMES, OUTPUT_NAME, actor_parameters, export_actor,
-                                        missing_packages, reference_rows)
+from torchrl_suas.models.export import FORMATS, INPUT_NAMES, OUTPUT_NAME, actor_parameters, export_actor, missing_packages
+from torchrl_suas.pretrained import reference_rows
 from torchrl_suas.runs.config import ConfigError, check, check_loadable, checkpoint_path, scenario
 
 __all__ = ["ExportConfig", "run"]
