@@ -32,7 +32,8 @@ _VALUED = ("--config-dir", "--config-name", "--cfg")
 def _usage() -> str:
     lines = ["usage: torchrl-suas <recipe> [--config-dir DIR --config-name NAME] [--cfg job] [-m] [key=value ...]",
              "", "recipes:"]
-    lines += [f"  {name:<10} {r.summary}" for name, r in RECIPES.items()]
+    width = max(10, *map(len, RECIPES))
+    lines += [f"  {name:<{width}} {r.summary}" for name, r in RECIPES.items()]
     lines += ["", "`torchrl-suas <recipe> --help` shows the recipe's config and defaults."]
     return "\n".join(lines)
 

@@ -34,4 +34,6 @@ RECIPES = {
                         "the paper end to end: phase 1, phase 2, ablations, sweeps, figures, report"),
     "export": Recipe("torchrl_suas.recipes.export", "ExportConfig",
                      "the actor as ONNX (onnxruntime-checked) or torch.export, for onboard inference"),
+    "export-scenario": Recipe("torchrl_suas.recipes.export_scenario", "ExportScenarioConfig",
+                              "one episode's traffic and routes as a BlueSky .scn scenario file"),
 }
