@@ -1,0 +1,99 @@
+"""Headline tables of a ``reproduce ... suite=strongest`` run: the strongest attack, greedy and sampled.
+
+    python tools/headline.py <reproduce run folder> [--label tuned]
+
+reads ``results_all.csv`` (per policy, R, action mode and attack: means and IQMs with 95% stratified
+bootstrap CIs over training seeds and episodes) and each seed's ``seed<k>/eval/episodes.csv``, and
+prints (1) NMAC events per episode, delay and completed flights per (policy, R) and (2) issue 13's
+targets for ``robust`` with the measured values.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+from pathlib import Path
+
+from torchrl_suas.analysis.tables import improvements, read_episodes_csv, strongest_rows
+from torchrl_suas.evaluation.suite import SUITES
+
+
+def _f(x, digits: int = 2) -> str:
+    return "n/a" if x in ("", "nan", None) else f"{float(x):.{digits}f}"
+
+
+def _cells(folder: Path) -> dict:
+    rows = [r for r in csv.DictReader(open(folder / "results_all.csv")) if r["attack"] == "strongest"]
+    return {(r["policy"], float(r["R"]), r["action_mode"]): r for r in rows}
+
+
+def _improvements_over_neither(folder: Path) -> dict:
+    """(R, mode) -> P(robust has fewer NMAC events than neither) [CI] under each cell's strongest attack,
+    pooled over the training seeds (as in the run's report.md)."""
+    rows = []
+    for path in sorted(folder.glob("seed*/eval/episodes.csv")):
+        rows += read_episodes_csv(path, train_seed=int(path.parent.parent.name[4:]))
+    _, chosen = strongest_rows(rows, list(SUITES["strongest"]))
+    return {(float(p["R"]), p["action_mode"]): p for p in improvements(chosen, reference="neither")
+            if p["policy"] == "robust"}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("folder", type=Path)
+    parser.add_argument("--label", default="")
+    args = parser.parse_args()
+    cells, over_neither = _cells(args.folder), _improvements_over_neither(args.folder)
+    rs = sorted({r for (_, r, _) in cells})
+    policies = [p for p in ("nominal", "robust", "neither") if any(k[0] == p for k in cells)]
+    seeds = sorted({int(c["seeds"]) for c in cells.values()})
+    print(f"{args.label} strongest attack, {seeds[-1]} training seed(s) per cell\n")
+    print("| policy | R | greedy NMAC IQM [CI] | greedy mean [CI] | sampled IQM [CI] | sampled mean [CI] "
+          "| delay greedy / sampled (s) | completed / no control, greedy / sampled |")
+    print("|---|---|---|---|---|---|---|---|")
+    for pol in policies:
+        for r in rs:
+            g, s = cells.get((pol, r, "greedy")), cells.get((pol, r, "sampled"))
+            if g is None or s is None:
+                continue
+            print(f"| {pol} | {r:g} "
+                  f"| {_f(g['nmac_events_iqm'])} [{_f(g['nmac_events_iqm_lo'])}, {_f(g['nmac_events_iqm_hi'])}] "
+                  f"| {_f(g['nmac_events_mean'])} [{_f(g['nmac_events_ci_lo'])}, {_f(g['nmac_events_ci_hi'])}] "
+                  f"| {_f(s['nmac_events_iqm'])} [{_f(s['nmac_events_iqm_lo'])}, {_f(s['nmac_events_iqm_hi'])}] "
+                  f"| {_f(s['nmac_events_mean'])} [{_f(s['nmac_events_ci_lo'])}, {_f(s['nmac_events_ci_hi'])}] "
+                  f"| {_f(g['mean_delay_mean'], 0)} / {_f(s['mean_delay_mean'], 0)} "
+                  f"| {_f(g['completed_fraction'])} / {_f(s['completed_fraction'])} |")
+    print("\n| target (issue 13) | mode | measured | met |\n|---|---|---|---|")
+    for mode in ("greedy", "sampled"):
+        for r in (0.0, 0.15, 0.35):
+            c = cells.get(("robust", r, mode))
+            if c is not None:
+                ok = float(c["nmac_events_iqm"]) <= 0.1 and float(c["nmac_events_iqm_hi"]) <= 0.2
+                print(f"| robust IQM <= 0.1, upper CI <= 0.2 at R = {r:g} | {mode} | {_f(c['nmac_events_iqm'])} "
+                      f"[{_f(c['nmac_events_iqm_lo'])}, {_f(c['nmac_events_iqm_hi'])}] | {'yes' if ok else 'no'} |")
+        rob, nom = cells.get(("robust", 0.95, mode)), cells.get(("nominal", 0.95, mode))
+        if rob is not None and nom is not None:
+            ratio = float(rob["nmac_events_iqm"]) / max(float(nom["nmac_events_iqm"]), 1e-9)
+            print(f"| robust IQM <= 1/3 of nominal's at R = 0.95 | {mode} | {ratio:.2f} "
+                  f"({_f(rob['nmac_events_iqm'])} / {_f(nom['nmac_events_iqm'])}) | {'yes' if ratio <= 1 / 3 else 'no'} |")
+        for r in [r for r in rs if r >= 0.5]:
+            imp = over_neither.get((r, mode))
+            if imp is not None:
+                print(f"| P(robust < neither) >= 0.75 at R = {r:g} | {mode} | {imp['p']:.2f} "
+                      f"[{imp['p_lo']:.2f}, {imp['p_hi']:.2f}] | {'yes' if imp['p'] >= 0.75 else 'no'} |")
+        c = cells.get(("robust", 0.0, mode))
+        if c is not None:
+            ok = float(c["mean_delay_mean"]) <= 60 and float(c["completed_fraction"]) >= 0.9
+            print(f"| delay <= 60 s and completed >= 0.90 of no control at R = 0 | {mode} | "
+                  f"{_f(c['mean_delay_mean'], 0)} s, {_f(c['completed_fraction'])} | {'yes' if ok else 'no'} |")
+    for r in rs:
+        g, s = cells.get(("robust", r, "greedy")), cells.get(("robust", r, "sampled"))
+        if g is not None and s is not None:
+            overlap = float(g["nmac_events_ci_lo"]) <= float(s["nmac_events_mean"]) <= float(g["nmac_events_ci_hi"]) \
+                and float(s["nmac_events_ci_lo"]) <= float(g["nmac_events_mean"]) <= float(s["nmac_events_ci_hi"])
+            print(f"| decisiveness: greedy and sampled means within each other's CI at R = {r:g} | both | "
+                  f"{_f(g['nmac_events_mean'])} / {_f(s['nmac_events_mean'])} | {'yes' if overlap else 'no'} |")
+
+
+if __name__ == "__main__":
+    main()
