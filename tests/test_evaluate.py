@@ -201,7 +201,7 @@ def test_sigint_keeps_the_finished_rollouts(tmp_path):
 
     run_dir = tmp_path / "ev"
     proc = subprocess.Popen([sys.executable, "-m", "torchrl_suas.cli", "evaluate", f"run_dir={run_dir}",
-                             "policies=[nominal,no_control]", "corruption_probs=[0,0.5,1]", "episodes=2",
+                             "policies=[nominal,no_control]", "corruption_probs=[0,0.5,1]", "episodes=4",
                              "max_batch=1", "env.horizon=150", "workers=2", "threads=1", "plot=false", "progress=false"],
                             stderr=subprocess.PIPE, text=True)
     partial = run_dir / "episodes.partial.jsonl"
@@ -211,7 +211,7 @@ def test_sigint_keeps_the_finished_rollouts(tmp_path):
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
-    assert "interrupted; kept the" in err and "of 12 rollouts" in err
+    assert "interrupted; kept the" in err and "of 24 rollouts" in err
     rows = list(csv.DictReader(open(run_dir / "episodes.csv")))
-    assert 2 <= len(rows) < 12  # the finished rollouts (one episode each), not the whole sweep
+    assert 2 <= len(rows) < 24  # the finished rollouts (one episode each), not the whole sweep
     assert not partial.exists()
