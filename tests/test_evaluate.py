@@ -193,6 +193,15 @@ def test_progress_moves_during_a_rollout():
     assert len(calls) == math.ceil(50 / PROGRESS_STEPS) and sum(calls) == 3 * 50
 
 
+def _clean_sigint():
+    """In the child: SIGINT unblocked and at its default, as a shell starts a command (the signal mask
+    and ignored signals are inherited, and other tests' libraries may have changed the test process's)."""
+    import signal
+
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_sigint_keeps_the_finished_rollouts(tmp_path):
     import signal
     import subprocess
@@ -203,7 +212,7 @@ def test_sigint_keeps_the_finished_rollouts(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "torchrl_suas.cli", "evaluate", f"run_dir={run_dir}",
                              "policies=[nominal,no_control]", "corruption_probs=[0,0.5,1]", "episodes=4",
                              "max_batch=1", "env.horizon=150", "workers=2", "threads=1", "plot=false", "progress=false"],
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True, preexec_fn=_clean_sigint)
     partial = run_dir / "episodes.partial.jsonl"
     deadline = time.time() + 240
     while time.time() < deadline and not (partial.is_file() and partial.read_text().count("\n") >= 2):
