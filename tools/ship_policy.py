@@ -16,18 +16,15 @@ from pathlib import Path
 
 import torch
 
-from torchrl_suas.envs import AirspaceEnv, NoControlPolicy
-from torchrl_suas.envs.keys import INTRUDER_MASK_KEY, MASK_KEY, OBS_KEY
+from torchrl_suas.envs import AirspaceEnv
 from torchrl_suas.io.checkpoint import load_checkpoint, save_checkpoint
 from torchrl_suas.models.loading import MODEL_STATE_KEY, load_actor_critic
-from torchrl_suas.pretrained import PRETRAINED_DIR, REFERENCE_BATCH, greedy_actions
+from torchrl_suas.pretrained import PRETRAINED_DIR, REFERENCE_BATCH, greedy_actions, no_control_batch
 
 
 def make_reference_batch(path: Path = REFERENCE_BATCH, seed: int = 0, steps: int = 400) -> dict:
-    """A fixed batch of airspace observations (no-control traffic after ``steps`` seconds)."""
-    env = AirspaceEnv(batch_size=[2], seed=seed)
-    td = env.rollout(steps, NoControlPolicy(), break_when_any_done=False)[:, -1]
-    batch = {key[-1]: td.get(("next",) + key).clone() for key in (OBS_KEY, INTRUDER_MASK_KEY, MASK_KEY)}
+    """Write the fixed batch of airspace observations (no-control traffic after ``steps`` seconds)."""
+    batch = no_control_batch(seed=seed, steps=steps)
     torch.save(batch, path)
     return batch
 

@@ -34,7 +34,7 @@ from torchrl_suas.models.actor_critic import SUASActorCritic
 from torchrl_suas.models.loading import load_actor_critic
 
 __all__ = ["PRETRAINED_DIR", "REFERENCE_BATCH", "REFERENCE_KEYS", "available", "shipped_path", "policy_path",
-           "info", "load", "greedy_actions", "reference_rows"]
+           "info", "load", "greedy_actions", "no_control_batch", "reference_rows"]
 
 PRETRAINED_DIR = Path(__file__).resolve().parent
 REFERENCE_BATCH = PRETRAINED_DIR / "reference_batch.pt"
@@ -83,16 +83,24 @@ def greedy_actions(model, batch: dict) -> list:
     return actions.masked_fill(~batch["mask"], -1).tolist()
 
 
+def no_control_batch(scenario: ScenarioConfig | None = None, seed: int = 0, steps: int = 400) -> dict:
+    """A batch laid out like ``reference_batch.pt`` (``observation`` ``[2, N, 1+m, 6]``,
+    ``intruder_mask``, ``mask``): no-control traffic of 2 airspaces of ``scenario`` (default: the
+    paper's) after ``steps`` steps (at most the horizon minus one), seeded ``seed``."""
+    scenario = scenario or ScenarioConfig()
+    env = AirspaceEnv(scenario, batch_size=[2], seed=seed)
+    td = env.rollout(max(1, min(steps, scenario.horizon - 1)), NoControlPolicy(), break_when_any_done=False)[:, -1]
+    return {key[-1]: td.get(("next",) + key).clone() for key in (OBS_KEY, INTRUDER_MASK_KEY, MASK_KEY)}
+
+
 def reference_rows(scenario: ScenarioConfig | None = None, steps: int = 400,
                    seed: int = 0) -> tuple[torch.Tensor, torch.Tensor]:
     """``(observation [n, 1+m, 6], intruder_mask [n, 1+m])`` of real aircraft, to check an exported actor
     on: the active aircraft of ``reference_batch.pt`` when its ``1+m`` rows fit ``scenario`` (default:
-    the paper's), else of no-control traffic in ``scenario`` (2 airspaces after ``steps`` steps, ``seed``)."""
+    the paper's), else of :func:`no_control_batch` in ``scenario``."""
     scenario = scenario or ScenarioConfig()
     batch = torch.load(REFERENCE_BATCH, weights_only=True)
     if batch["observation"].shape[-2] != 1 + scenario.max_intruders:
-        env = AirspaceEnv(scenario, batch_size=[2], seed=seed)
-        td = env.rollout(max(1, min(steps, scenario.horizon - 1)), NoControlPolicy(), break_when_any_done=False)
-        batch = {key[-1]: td.get(("next",) + key)[:, -1] for key in (OBS_KEY, INTRUDER_MASK_KEY, MASK_KEY)}
+        batch = no_control_batch(scenario, seed=seed, steps=steps)
     mask = batch["mask"]
     return batch["observation"][mask], batch["intruder_mask"][mask]
