@@ -6,8 +6,14 @@
 2. If ``torchrl_suas.envs.AirspaceEnv`` exists: time per env step (policy + step, under ``no_grad`` as
    in a collector) with and without ``GPSSpoofTransform``. Target overhead <= 30%.
 
-Usage: ``python bench/attack_cost.py [--aircraft 10000] [--device cpu] [--repeats 5]``.
-This is a script, not a test; a quick run takes well under a minute on CPU.
+3. With ``--floor``: the transform's cost per collection step (``GPSSpoofTransform`` at R = 0.5 with
+   ``adv_for_all`` as in training, on the ``("next", ...)`` tensordict of a warmed ``AirspaceEnv``)
+   against its floor, one teacher-critic forward + backward on the same active aircraft's
+   observations, in process CPU time; target <= 1.2.
+
+Usage: ``python bench/attack_cost.py [--aircraft 10000] [--device cpu] [--repeats 5] [--floor]``.
+This is a script, not a test; a quick run takes well under a minute on CPU. The last line is
+``ratio=<pgd / first_order>``, or with ``--floor`` ``ratio=<transform / floor>``.
 """
 
 from __future__ import annotations
@@ -98,6 +104,47 @@ def bench_attacks(args) -> None:
     print(f"  pgd (k={args.pgd_steps}): {1e3 * t_pgd:8.2f} ms/batch")
     ratio = t_pgd / t_fo
     print(f"  ratio pgd / first_order = {ratio:.2f}x (target >= 8x: {'met' if ratio >= 8 else 'NOT met'})")
+    return ratio
+
+
+def bench_floor(args) -> float:
+    """Median CPU seconds of the transform per collection step over its floor (see the module doc)."""
+    from torchrl_suas.envs import AirspaceEnv, NoControlPolicy, ScenarioConfig
+    from torchrl_suas.models import make_actor_critic
+
+    base = AirspaceEnv(ScenarioConfig(horizon=100_000), batch_size=[args.env_batch], device=args.device, seed=0)
+    teacher = make_actor_critic(base, hidden=args.hidden, device=args.device).critic.requires_grad_(False)
+    spoof = airspace_spoof_transform(teacher, corruption_prob=0.5, seed=0)
+    with torch.no_grad():
+        td = base.rollout(args.warmup_steps, policy=NoControlPolicy(), break_when_any_done=False)[..., -1]
+    nxt = td["next"]
+    mask = nxt["agents", "mask"]
+    active = TensorDict({"agents": nxt["agents"][mask].select("observation", "intruder_mask")}, [int(mask.sum())])
+
+    def transform():
+        copy = nxt.clone()
+        t0 = time.process_time()
+        with torch.no_grad():
+            spoof._call(copy)
+        return time.process_time() - t0
+
+    def floor():
+        obs = active["agents", "observation"].clone().requires_grad_(True)
+        t0 = time.process_time()
+        value = teacher(TensorDict({"agents": {"observation": obs, "intruder_mask": active["agents", "intruder_mask"]}},
+                                   active.batch_size))["agents", "state_value"]
+        torch.autograd.grad(value.sum(), obs)
+        return time.process_time() - t0
+
+    times = {"transform": [], "floor": []}
+    for _ in range(args.repeats * 20):
+        times["transform"].append(transform())
+        times["floor"].append(floor())
+    med = {k: sorted(v)[len(v) // 2] for k, v in times.items()}
+    print(f"[transform floor] AirspaceEnv B={args.env_batch}, {active.numel()} active aircraft, R = 0.5, "
+          f"adv_for_all; median CPU ms per collection step: transform {1e3 * med['transform']:.2f}, "
+          f"floor (teacher forward + backward) {1e3 * med['floor']:.2f}")
+    return med["transform"] / med["floor"]
 
 
 def bench_rollout(args) -> None:
@@ -166,12 +213,17 @@ def main() -> None:
                    help="torch CPU threads (default 1: on a shared machine, oversubscribed intra-op "
                         "threads make every op several times slower)")
     p.add_argument("--skip-rollout", action="store_true")
+    p.add_argument("--floor", action="store_true", help="only the transform against its floor")
     args = p.parse_args()
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
-    bench_attacks(args)
+    if args.floor:
+        print(f"ratio={bench_floor(args):.2f}")
+        return
+    ratio = bench_attacks(args)
     if not args.skip_rollout:
         bench_rollout(args)
+    print(f"ratio={ratio:.2f}")
 
 
 if __name__ == "__main__":

@@ -6,7 +6,9 @@ Trains a throw-away teacher for one iteration, then times ``--iterations`` itera
 ``train`` recipe and of the ``robust`` recipe (GPSSpoofTransform on the collector env, first-order
 attack from the teacher critic, RobustClipPPOLoss with both KL terms, curriculum at R = 0.5 so the
 corruption path is exercised) with the same default config, and prints the time per
-agent-transition of each and their ratio. Target (issue 5): robust <= 1.3x nominal.
+agent-transition of each (process CPU time of the training loop, ``TrainState.cpu_time``, which
+other jobs on a shared machine do not inflate; wall-clock beside it) and, last,
+``ratio=<robust / nominal>``. Target: robust <= 1.3x nominal.
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from torchrl_suas.runs.config import parse_config
 def timed(schema, runner, overrides: list[str]) -> tuple[float, dict]:
     cfg = parse_config(schema, overrides)
     summary = runner(cfg)
-    return summary["wall_time"] / summary["agent_transitions"], summary
+    return summary["cpu_time"] / summary["agent_transitions"], summary
 
 
 def main(argv=None) -> None:
@@ -45,9 +47,11 @@ def main(argv=None) -> None:
                               base + limit + [f"run_dir={tmp / 'r'}", f"teacher={teacher['checkpoint']}",
                                               "curriculum=[0.5]"])
     print(f"threads={torch.get_num_threads()}, {args.iterations} iterations each")
-    print(f"nominal: {1e6 * nominal:.1f} us/agent-transition ({n_sum['agent_transitions']} transitions)")
-    print(f"robust:  {1e6 * robust:.1f} us/agent-transition ({r_sum['agent_transitions']} transitions)")
-    print(f"ratio robust/nominal: {robust / nominal:.2f}x (target <= 1.3x)")
+    for name, per, summary in (("nominal", nominal, n_sum), ("robust", robust, r_sum)):
+        wall = summary["wall_time"] / summary["agent_transitions"]
+        print(f"{name:8s} {1e6 * per:7.1f} us/agent-transition of CPU time, {1e6 * wall:7.1f} wall-clock "
+              f"({summary['agent_transitions']} transitions)")
+    print(f"ratio={robust / nominal:.2f}")
 
 
 if __name__ == "__main__":

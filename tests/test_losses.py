@@ -54,7 +54,7 @@ ADV_OBS = CLEAN_OBS + torch.tensor([[0.5, -0.5], [-0.2, 0.1], [0.0, 1.0]])
 
 def robust(actor, value, teacher, **kw):
     loss = RobustClipPPOLoss(actor, value, teacher, **kw)
-    loss.set_keys(observation=OBS, observation_clean=CLEAN, observation_adv=ADV)
+    loss.set_keys(observation=OBS, observation_clean=CLEAN, observation_adv=ADV, teacher_logits="teacher_logits")
     return loss
 
 
@@ -294,3 +294,26 @@ def test_reusing_the_observed_distribution_gives_the_same_loss_and_gradient():
     assert inv_a == pytest.approx(kl_by_hand(CLEAN_OBS @ W.T, ADV_OBS @ W.T).mean().item(), rel=1e-5)
     for a, b in zip(g_a, g_b):
         torch.testing.assert_close(a, b)
+
+
+def test_cached_teacher_logits_give_the_same_loss_and_gradient():
+    """add_teacher_logits caches pi_bar(.|S) once per batch; the loss then reads it instead of
+    evaluating the teacher, with the same eq:anchor_kl (hand-computed) and the same gradient."""
+    loss = make_loss(lambda_inv=0.3, lambda_anchor=0.7)
+    td = batch(CLEAN_OBS, ADV_OBS)
+    cached = loss.add_teacher_logits(td.clone())
+    assert torch.allclose(cached["teacher_logits"], (CLEAN_OBS @ W_TEACHER.T).log_softmax(-1))
+    results = []
+    for data in (td, cached):
+        loss.zero_grad()
+        out = loss(data)
+        sum(v for k, v in out.items() if k.startswith("loss_")).backward()
+        results.append((out["kl_anchor"].item(), [p.grad.clone() for p in loss.parameters() if p.grad is not None]))
+    anchor = kl_by_hand(CLEAN_OBS @ W_TEACHER.T, CLEAN_OBS @ W.T).mean().item()
+    assert results[0][0] == pytest.approx(anchor, rel=1e-6) and results[1][0] == pytest.approx(anchor, rel=1e-6)
+    for a, b in zip(results[0][1], results[1][1]):
+        assert torch.allclose(a, b, atol=1e-7)
+    # the cache is what is read: a different cached teacher changes the anchor term
+    cached["teacher_logits"] = torch.zeros_like(cached["teacher_logits"])
+    uniform = kl_by_hand(torch.zeros(3, 3), CLEAN_OBS @ W.T).mean().item()
+    assert loss(cached)["kl_anchor"].item() == pytest.approx(uniform, rel=1e-6)

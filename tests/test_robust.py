@@ -156,7 +156,8 @@ def test_resume_of_a_robust_run_is_bit_identical(teacher, tmp_path):
     a, b = model_state(full["checkpoint"]), model_state(resumed["checkpoint"])
     for key in ("model", "optimizer", "value_norm", "rng", "counters", "hooks"):
         if key == "counters":
-            a[key].pop("wall_time"), b[key].pop("wall_time")
+            for timer in ("wall_time", "cpu_time"):  # timings differ between runs
+                a[key].pop(timer), b[key].pop(timer)
         assert_state_equal(a[key], b[key])
     full_r = scalars(tmp_path / "full", "train/corruption_prob")
     assert scalars(tmp_path / "part", "train/corruption_prob") == full_r

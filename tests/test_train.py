@@ -95,7 +95,8 @@ def test_resume_is_bit_identical(tmp_path):
     a, b = model_state(full["checkpoint"]), model_state(resumed["checkpoint"])
     for key in ("model", "optimizer", "rng", "counters"):
         if key == "counters":
-            a[key].pop("wall_time"), b[key].pop("wall_time")
+            for timer in ("wall_time", "cpu_time"):  # timings differ between runs
+                a[key].pop(timer), b[key].pop(timer)
         assert_state_equal(a[key], b[key])
     # a "killed" run resumed from the full run's periodic checkpoint (run folder = its own)
     shutil.copytree(tmp_path / "full", tmp_path / "killed")

@@ -26,6 +26,7 @@ __all__ = [
     "CLEAN_OBS_KEY",
     "ADV_OBS_KEY",
     "CORRUPTED_KEY",
+    "TEACHER_LOGITS_KEY",
 ]
 
 #: The multi-agent group.
@@ -57,6 +58,8 @@ VALUE_KEY = (AGENTS, "state_value")
 # --------------------------------------------------------------------------- written by training
 ADVANTAGE_KEY = (AGENTS, "advantage")
 VALUE_TARGET_KEY = (AGENTS, "value_target")
+#: The frozen teacher's logits at the clean observation, cached once per batch for ``eq:anchor_kl``.
+TEACHER_LOGITS_KEY = (AGENTS, "teacher_logits")
 
 # ------------------------------------------------------ written by GPSSpoofTransform (its defaults)
 #: The true (clean) observation ``S``.

@@ -27,6 +27,7 @@ from tensordict.utils import NestedKey
 from torch import distributions as D
 from torchrl.objectives import ClipPPOLoss
 
+from torchrl_suas.envs.keys import TEACHER_LOGITS_KEY
 from torchrl_suas.transforms.keys import ADV_OBS_KEY, CLEAN_OBS_KEY, CORRUPTED_KEY, OBS_KEY
 
 __all__ = ["RobustClipPPOLoss"]
@@ -53,7 +54,8 @@ class RobustClipPPOLoss(ClipPPOLoss):
 
     Keys (``set_keys``): ``observation`` (what the actor reads, the observed ``tilde S``),
     ``observation_clean`` (``S``), ``observation_adv`` (``Xi``) and ``corrupted`` (the per-agent flag),
-    defaulting to the keys ``GPSSpoofTransform`` writes, plus every ``ClipPPOLoss`` key. When the
+    defaulting to the keys ``GPSSpoofTransform`` writes, ``teacher_logits`` (optional: the teacher's
+    logits at ``S``, written by :meth:`add_teacher_logits`), plus every ``ClipPPOLoss`` key. When the
     default ``observation`` key is not one the actor reads, the actor's single observation-like
     ``in_key`` is taken; an ``observation`` key the actor does not read is refused (the clean and
     adversarial observations would be put where the actor never looks, and ``L_inv`` would be 0).
@@ -62,6 +64,9 @@ class RobustClipPPOLoss(ClipPPOLoss):
     distribution ``pi(.|tilde S)`` already is one side of ``L_inv`` on every row. For categorical
     actors (and when ``corrupted`` is in the batch) the loss evaluates the actor once more, on the
     *other* observation of each row, instead of twice (on ``S`` and on ``Xi``); the result is the same.
+    The teacher is frozen, so ``pi_theta_bar(.|S)`` of a row is the same in every epoch:
+    :meth:`add_teacher_logits` computes it once per collected batch, and the loss reads it from the
+    batch when the ``teacher_logits`` entry is there (and evaluates the teacher otherwise).
 
     Output: ``ClipPPOLoss``'s entries plus ``loss_inv`` (``lambda_inv * L_inv``), ``loss_anchor``
     (``lambda_anchor * L_anchor``) and the raw masked means ``kl_inv`` and ``kl_anchor``, so the sum of
@@ -74,6 +79,7 @@ class RobustClipPPOLoss(ClipPPOLoss):
         observation_clean: NestedKey = CLEAN_OBS_KEY
         observation_adv: NestedKey = ADV_OBS_KEY
         corrupted: NestedKey = CORRUPTED_KEY
+        teacher_logits: NestedKey = TEACHER_LOGITS_KEY
 
     default_keys = _AcceptedKeys
     tensor_keys: _AcceptedKeys
@@ -207,10 +213,23 @@ class RobustClipPPOLoss(ClipPPOLoss):
         kl_inv = self._kl(clean_target, adv, "L_inv")
         kl_anchor = None
         if self._teacher_shell is not None:
-            with torch.no_grad():
-                teacher = self._dist_at(tensordict, self.tensor_keys.observation_clean, teacher=True)
+            cached = tensordict.get(self.tensor_keys.teacher_logits, None)
+            if cached is not None and isinstance(clean, (D.Categorical, D.OneHotCategorical)):
+                teacher = type(clean)(logits=cached)
+            else:
+                with torch.no_grad():
+                    teacher = self._dist_at(tensordict, self.tensor_keys.observation_clean, teacher=True)
             kl_anchor = self._kl(teacher, clean, "L_anchor")
         return kl_inv, kl_anchor
+
+    @torch.no_grad()
+    def add_teacher_logits(self, tensordict: TensorDictBase) -> TensorDictBase:
+        """Write the frozen teacher's logits at ``observation_clean`` into ``tensordict`` (in place)
+        under ``teacher_logits``, for :meth:`kl_terms` to read in every epoch; a no-op without a teacher."""
+        if self._teacher_shell is not None:
+            dist = self._dist_at(tensordict, self.tensor_keys.observation_clean, teacher=True)
+            tensordict.set(self.tensor_keys.teacher_logits, dist.logits)
+        return tensordict
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         self._observed_dist = None

@@ -55,6 +55,7 @@ from tqdm.auto import tqdm
 
 from torchrl_suas.envs.keys import MASK_KEY, REWARD_KEY
 from torchrl_suas.io.checkpoint import CheckpointError, load_state_dict_checked, set_rng_state
+from torchrl_suas.losses import RobustClipPPOLoss
 from torchrl_suas.models import SUASActorCritic
 from torchrl_suas.models.loading import MODEL_STATE_KEY, model_from_metadata
 from torchrl_suas.runs.session import finish_run, make_logger, prepare_run
@@ -169,6 +170,7 @@ class TrainState:
     steps_into_episode: int = 0
     last_checkpoint_iteration: int = 0
     wall_time: float = 0.0
+    cpu_time: float = 0.0  # process CPU time of the iterations (``time.process_time``)
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -202,7 +204,9 @@ class TrainHook:
        ``corruption_prob`` on ``ctx.env.transform`` (:class:`~torchrl_suas.training.curriculum.CurriculumHook`);
     3. the collector gathers ``num_envs x rollout_steps`` steps;
     4. :meth:`on_batch` ``(ctx, data)``: the raw ``[B, T]`` batch, before GAE; may change it in place;
-    5. GAE, the active-row drop and ``epochs`` of PPO minibatch steps;
+    5. GAE, the active-row drop (phase 2: the frozen teacher's logits, once per batch,
+       :meth:`~torchrl_suas.losses.RobustClipPPOLoss.add_teacher_logits`) and ``epochs`` of PPO
+       minibatch steps;
     6. :meth:`on_iteration_end` ``(ctx, metrics)``: after the update; entries added to ``metrics``
        are logged with the loop's own (at ``step = agent_transitions``);
     7. (at a checkpoint: :meth:`state_dict` is saved under the hook's :attr:`name`).
@@ -332,7 +336,7 @@ def train(
     iterator = iter(collector)
     try:
         while not _finished(cfg, state):
-            t0 = time.perf_counter()
+            t0, cpu0 = time.perf_counter(), time.process_time()
             if state.steps_into_episode == 0:
                 start_episode(collector, cfg.seed, state.episodes_started)
                 state.episodes_started += 1
@@ -345,6 +349,8 @@ def train(
             stats = batch_stats(data)
             decisiveness = policy_statistics(data)
             rows = prepare_batch(data, ac.critic, gae, value_norm=value_norm, normalize=cfg.normalize_advantage)
+            if isinstance(loss, RobustClipPPOLoss):
+                loss.add_teacher_logits(rows)
             entropy_coeff = entropy_coeff_at(cfg.entropy_schedule, cfg.entropy_coeff, state.agent_transitions,
                                              cfg.total_agent_transitions)
             if isinstance(getattr(loss, "entropy_coeff", None), torch.Tensor):
@@ -359,6 +365,7 @@ def train(
             state.episodes_completed += stats["episodes"]
             state.steps_into_episode = (state.steps_into_episode + cfg.rollout_steps) % horizon
             state.wall_time += t2 - t0
+            state.cpu_time += time.process_time() - cpu0
             metrics = {
                 "train/iteration": state.iteration,
                 "train/agent_transitions": state.agent_transitions,
@@ -371,6 +378,7 @@ def train(
                 "time/update_s": t2 - t1,
                 "time/agent_transitions_per_s": stats["agent_transitions"] / max(t2 - t0, 1e-9),
                 "time/wall_s": state.wall_time,
+                "time/cpu_s": state.cpu_time,
             }
             metrics["loss/entropy_coeff"] = entropy_coeff
             metrics.update({(k if k.startswith("grad/") else f"loss/{k}"): v for k, v in losses.items()})

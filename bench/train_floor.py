@@ -1,0 +1,124 @@
+"""The PPO loop of phase 1 against its compute floor, per agent-transition, in one process.
+
+Usage: ``python bench/train_floor.py [--iterations 10] [--threads 1] [key=value ...]``
+
+1. Runs ``--iterations`` iterations of the ``train`` recipe (the default config plus the
+   ``key=value`` overrides) and keeps every collected batch (a :class:`TrainHook`).
+2. Times the floor of the same work on the same batches with the same model:
+
+   - *collect*: one forward of the collector's policy per env step, on the ``[B, N]`` observations
+     of every step (what the collector has to run);
+   - *update*: ``epochs`` x (forward + backward) of the actor-critic (one encoder pass feeding both
+     heads) over every minibatch of ``minibatch_size`` active-aircraft rows;
+   - *env*: the env's own step time, replaying the batch's actions in a fresh env with the seed of
+     the run's first episode.
+
+3. Prints both per agent-transition, the loop's wall-clock breakdown (collect / update as logged by
+   :func:`~torchrl_suas.training.train`) and, last, ``ratio=<loop / floor>`` (target <= 1.5).
+
+Both sides are measured in process CPU time (``time.process_time``), which other jobs on a shared
+machine do not inflate; with ``--threads 1`` it equals the work done. Run it alone for wall-clock.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+
+import torch
+from tensordict import TensorDict
+
+from torchrl_suas.envs import AirspaceEnv
+from torchrl_suas.envs.keys import ACTION_KEY, AGENTS, INTRUDER_MASK_KEY, MASK_KEY, OBSERVATION_KEY
+from torchrl_suas.runs.config import parse_config
+from torchrl_suas.training import TrainConfig, TrainHook, collector_policy, make_model, train
+from torchrl_suas.training.builders import episode_seed
+
+
+class KeepBatches(TrainHook):
+    """Keeps a copy of every collected batch, the loop's logged wall-clock timings and its CPU time
+    (iteration start to end, less the time spent copying the batch here)."""
+
+    def __init__(self) -> None:
+        self.batches, self.collect_s, self.update_s, self.cpu_s = [], 0.0, 0.0, 0.0
+
+    def on_iteration_start(self, ctx) -> None:
+        self._cpu0 = time.process_time()
+
+    def on_batch(self, ctx, data) -> None:
+        t0 = time.process_time()
+        self.batches.append(data.select(OBSERVATION_KEY, INTRUDER_MASK_KEY, MASK_KEY, ACTION_KEY).clone())
+        self._cpu0 += time.process_time() - t0
+
+    def on_iteration_end(self, ctx, metrics) -> None:
+        self.cpu_s += time.process_time() - self._cpu0
+        self.collect_s += metrics["time/collect_s"]
+        self.update_s += metrics["time/update_s"]
+
+
+def _agents(obs: torch.Tensor, imask: torch.Tensor) -> TensorDict:
+    return TensorDict({AGENTS: TensorDict({OBSERVATION_KEY[-1]: obs, INTRUDER_MASK_KEY[-1]: imask},
+                                          batch_size=obs.shape[:-2])}, batch_size=obs.shape[:-3])
+
+
+def floor_times(cfg: TrainConfig, batches: list, clock=time.process_time) -> dict[str, float]:
+    """Seconds of ``clock`` of the floor's three parts over ``batches`` (see the module doc)."""
+    env = AirspaceEnv(cfg.scenario(), batch_size=[cfg.num_envs], seed=cfg.seed)
+    ac = make_model(cfg, env)
+    policy = collector_policy(ac)
+    out = {"collect": 0.0, "update": 0.0, "env": 0.0}
+    with torch.no_grad():
+        t0 = clock()
+        for data in batches:
+            for t in range(data.shape[1]):
+                policy(_agents(data[OBSERVATION_KEY][:, t], data[INTRUDER_MASK_KEY][:, t]))
+        out["collect"] = clock() - t0
+    for data in batches:
+        mask = data[MASK_KEY]
+        obs, imask = data[OBSERVATION_KEY][mask], data[INTRUDER_MASK_KEY][mask]
+        t0 = clock()
+        for _ in range(cfg.epochs):
+            perm = torch.randperm(obs.shape[0])
+            for idx in perm.split(cfg.minibatch_size):
+                td = ac.operator(_agents(obs[idx], imask[idx]))
+                (td["agents", "logits"].sum() + td["agents", "state_value"].sum()).backward()
+        out["update"] += clock() - t0
+    env.set_seed(episode_seed(cfg.seed, 0))
+    td = env.reset()
+    with torch.no_grad():
+        t0 = clock()
+        for data in batches:
+            for t in range(data.shape[1]):
+                td.set(ACTION_KEY, data[ACTION_KEY][:, t])
+                td = env.step(td)["next"]
+        out["env"] = clock() - t0
+    return out
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--iterations", type=int, default=10)
+    parser.add_argument("--threads", type=int, default=1)
+    args, overrides = parser.parse_known_args(argv)
+    torch.set_num_threads(args.threads)
+    keep = KeepBatches()
+    with tempfile.TemporaryDirectory() as tmp:
+        cfg = parse_config(TrainConfig, [f"run_dir={tmp}/run", f"threads={args.threads}", "progress=false",
+                                         "logger.backend=none", f"max_iterations={args.iterations}", *overrides])
+        summary = train(cfg, hooks=[keep])
+    n = summary["agent_transitions"]
+    floor = floor_times(cfg, keep.batches)
+    us = lambda s: 1e6 * s / n  # noqa: E731
+    loop = keep.cpu_s
+    print(f"threads={args.threads}, {args.iterations} iterations, {n:,} agent-transitions, "
+          f"epochs={cfg.epochs}, minibatch={cfg.minibatch_size}, num_envs={cfg.num_envs}, T={cfg.rollout_steps}")
+    print(f"loop:  {us(loop):7.1f} us/agent-transition of CPU time; wall-clock {us(summary['wall_time']):.1f} "
+          f"(collect {us(keep.collect_s):.1f}, update incl. GAE {us(keep.update_s):.1f})")
+    print(f"floor: {us(sum(floor.values())):7.1f} us/agent-transition (policy forward {us(floor['collect']):.1f}, "
+          f"forward+backward {us(floor['update']):.1f}, env step {us(floor['env']):.1f})")
+    print(f"ratio={loop / sum(floor.values()):.2f}")
+
+
+if __name__ == "__main__":
+    main()
