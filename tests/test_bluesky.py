@@ -90,7 +90,8 @@ def test_wind_is_written_as_blowing_from_in_knots(tmp_path):
     cfg = ScenarioConfig(horizon=60, wind_east=3.0)
     export_scenario(cfg, tmp_path / "w.scn", seed=0)
     (wind,) = [args for _, cmd, args in read_scenario(tmp_path / "w.scn") if cmd == "WIND"]
-    assert float(wind[3]) == pytest.approx(270.0) and float(wind[4]) * KT == pytest.approx(3.0, abs=1e-3)
+    assert len(wind) == 4  # lat lon dir spd: BlueSky 1.1.1 rejects the altitude-layer form "lat lon * dir spd"
+    assert float(wind[2]) == pytest.approx(270.0) and float(wind[3]) * KT == pytest.approx(3.0, abs=1e-3)
 
 
 def test_tas_cas_round_trip_and_low_altitude_values():

@@ -51,3 +51,9 @@ eval_seed: 20000
 bootstrap_reps: 2000
 plot: true
 workers: 0
+simulator: airspace
+backend: local
+ray:
+  address: ''
+  num_cpus_per_task: 1.0
+  max_retries: 3

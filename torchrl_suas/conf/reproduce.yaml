@@ -23,3 +23,8 @@ variants: null
 workers: 1
 pretrained: false
 suite: paper
+backend: local
+ray:
+  address: ''
+  num_cpus_per_task: 1.0
+  max_retries: 3

@@ -17,6 +17,10 @@ max_iterations: 0
 num_envs: 16
 rollout_steps: 100
 collector_workers: 1
+collector:
+  backend: local
+  num_collectors: 1
+  num_cpus: 1.0
 epochs: 8
 minibatch_size: 1024
 lr: 0.00025

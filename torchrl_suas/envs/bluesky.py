@@ -170,9 +170,10 @@ def scenario_lines(config: ScenarioConfig, schedule: Schedule) -> list[str]:
             f"PAN {lat0:.8f} {lon0:.8f}"]
     we, wn = schedule.wind
     if math.hypot(we, wn) > 0:
-        # BlueSky: direction the wind blows FROM, deg clockwise from north; speed in kt
+        # BlueSky 1.1.1: WIND lat lon dir spd (one wind at all altitudes); dir: where the wind blows
+        # FROM, deg clockwise from north; speed in kt
         wdir = (math.degrees(math.atan2(-we, -wn))) % 360.0
-        cmds.append(f"WIND {lat0:.8f} {lon0:.8f} * {wdir:.4f} {math.hypot(we, wn) / KT:.4f}")
+        cmds.append(f"WIND {lat0:.8f} {lon0:.8f} {wdir:.4f} {math.hypot(we, wn) / KT:.4f}")
     for label, (x, y) in net.waypoint_positions().items():
         lat, lon = _latlon(config, x, y)
         cmds.append(f"DEFWPT {_wpt_name(label)} {lat:.8f} {lon:.8f}")

@@ -8,6 +8,7 @@ naming its key before any work starts.
 
 from __future__ import annotations
 
+import importlib.util
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,14 +17,17 @@ from typing import Any
 from torchrl_suas.evaluation.suite import AttackSpec, legacy_entry, parse_suite
 from torchrl_suas.io.checkpoint import load_checkpoint
 from torchrl_suas.pretrained import info, policy_path, shipped_path
-from torchrl_suas.runs.config import ConfigError, RecipeConfig, check, check_loadable, checkpoint_path
+from torchrl_suas.runs.config import (ConfigError, RayConfig, RecipeConfig, check, check_backend, check_loadable,
+                                      checkpoint_path)
 
-__all__ = ["ACTION_MODES", "ATTACK_TARGETS", "BASELINES", "EPISODE_COLUMNS", "PAPER_GRID", "STRONGEST_COLUMNS",
-           "SUITE_EPISODES", "SUITE_GRID", "EvalConfig", "provenance"]
+__all__ = ["ACTION_MODES", "ATTACK_TARGETS", "BASELINES", "EPISODE_COLUMNS", "PAPER_GRID", "SIMULATORS",
+           "STRONGEST_COLUMNS", "SUITE_EPISODES", "SUITE_GRID", "EvalConfig", "provenance"]
 
 BASELINES = ("no_control", "random")
 ATTACK_TARGETS = ("teacher", "policy_critic", "policy_actor")
 ACTION_MODES = ("greedy", "sampled")
+#: Who flies the aircraft: our ``AirspaceEnv`` or BlueSky (``BlueSkyAirspaceEnv``, the ``[bluesky]`` extra).
+SIMULATORS = ("airspace", "bluesky")
 PAPER_GRID = [round(0.05 * i, 2) for i in range(21)]  # Sec. IV-B: R = 0, 0.05, ..., 1
 #: The grid and episodes per R of ``reproduce suite=strongest`` (the R values the robustness criteria
 #: name): one training seed's five policies under the four attacks of ``attacks=strongest`` and both
@@ -55,6 +59,9 @@ class EvalConfig(RecipeConfig):
     bootstrap_reps: int = 2000  # replicates of every bootstrap CI
     plot: bool = True
     workers: int = 0  # processes running the batched rollouts in parallel; 0: up to the CPU count
+    simulator: str = "airspace"  # airspace | bluesky: BlueSky flies the aircraft, one episode per rollout (max_batch=1)
+    backend: str = "local"  # local: worker processes (workers); ray: every rollout chunk a Ray task (ray.*)
+    ray: RayConfig = field(default_factory=RayConfig)
 
     def __post_init__(self):
         super().__post_init__()
@@ -68,6 +75,13 @@ class EvalConfig(RecipeConfig):
         check(self.attack_target in ATTACK_TARGETS, "attack_target", f"one of {ATTACK_TARGETS}", self.attack_target)
         check(self.max_batch >= 1, "max_batch", ">= 1", self.max_batch)
         check(self.workers >= 0, "workers", ">= 0 (0: automatic)", self.workers)
+        check_backend(self.backend)
+        check(self.simulator in SIMULATORS, "simulator", f"one of {SIMULATORS}", self.simulator)
+        if self.simulator == "bluesky":
+            if importlib.util.find_spec("bluesky") is None:
+                raise ConfigError("simulator: bluesky needs BlueSky, which is not installed here "
+                                  "(pip install -c constraints.txt -e '.[bluesky]')")
+            check(self.device == "cpu", "device", "cpu with simulator=bluesky (BlueSky runs on the CPU)", self.device)
         check(self.bootstrap_reps >= 100, "bootstrap_reps", ">= 100", self.bootstrap_reps)
         check(not self.labels or len(self.labels) == len(self.policies), "labels",
               f"empty or one label per policy ({len(self.policies)})", self.labels)

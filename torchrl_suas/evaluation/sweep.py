@@ -5,6 +5,9 @@ rollout, :func:`rollout_chunks`), with R set per airspace in
 :class:`~torchrl_suas.transforms.GPSSpoofTransform`. A rollout's seed is fixed by its place in the
 grid (``eval_seed`` + offset), so every policy, attack and action mode meets the same traffic
 (common random numbers), and the rows do not depend on the process layout (``workers``).
+With ``simulator=bluesky`` BlueSky flies the aircraft (:class:`~torchrl_suas.envs.bluesky_env.BlueSkyAirspaceEnv`,
+one BlueSky per worker process) and every rollout is one episode, seeded as with ``max_batch=1``:
+``simulator=airspace max_batch=1`` meets the same traffic in our simulator.
 
 The steps, composed by :func:`run_evaluation` (what ``torchrl-suas evaluate`` runs):
 
@@ -50,8 +53,8 @@ from torchrl_suas.runs.session import owned_run
 from torchrl_suas.transforms import airspace_spoof_transform
 
 __all__ = ["PARTIAL_EPISODES", "PROGRESS_STEPS", "Interrupted", "SweepResults", "add_completed_fraction", "analyse",
-           "attack_transform", "evaluate_all", "evaluate_chunk", "load_policy", "rollout_batch", "rollout_chunks",
-           "run_evaluation", "run_sweep", "sweep_tasks", "write_episodes", "write_outputs"]
+           "attack_transform", "evaluate_all", "evaluate_chunk", "load_policy", "make_env", "rollout_batch",
+           "rollout_chunks", "run_evaluation", "run_sweep", "sweep_tasks", "write_episodes", "write_outputs"]
 
 #: Every finished rollout's rows, at once (survives a kill); removed once ``episodes.csv`` is written.
 PARTIAL_EPISODES = "episodes.partial.jsonl"
@@ -79,11 +82,21 @@ def attack_transform(cfg: EvalConfig, spec: AttackSpec, model, env: AirspaceEnv,
     return airspace_spoof_transform(critic, corruption_prob=probs, attack=attack, seed=seed, adv_for_all=False)
 
 
+def make_env(cfg: EvalConfig, batch: int, seed: int, device) -> AirspaceEnv:
+    """The airspace of one rollout: ``AirspaceEnv`` of ``batch`` airspaces, or with
+    ``simulator=bluesky`` a ``BlueSkyAirspaceEnv`` (``batch`` is 1; BlueSky starts once per process)."""
+    if cfg.simulator == "bluesky":
+        from torchrl_suas.envs.bluesky_env import BlueSkyAirspaceEnv  # BlueSky (GPL-3.0) only when asked for
+
+        return BlueSkyAirspaceEnv(cfg.scenario(), batch_size=[batch], device=device, seed=seed)
+    return AirspaceEnv(cfg.scenario(), batch_size=[batch], device=device, seed=seed)
+
+
 def rollout_batch(cfg: EvalConfig, name: str, probs: torch.Tensor, seed: int, device, spec: AttackSpec,
                   mode: str, on_steps: Callable[[int], None] | None = None) -> dict[str, torch.Tensor]:
     """One batched rollout of whole episodes; returns the final episode metrics ``[B]`` per name.
     ``on_steps(k)`` is called every ``PROGRESS_STEPS`` steps with the episode-steps done since."""
-    base = AirspaceEnv(cfg.scenario(), batch_size=[len(probs)], device=device, seed=seed)
+    base = make_env(cfg, len(probs), seed, device)
     policy, model = load_policy(name, base, seed)
     transform = attack_transform(cfg, spec, model, base, probs.to(device), seed) if model is not None else None
     env = TransformedEnv(base, transform) if transform is not None else base
@@ -93,9 +106,11 @@ def rollout_batch(cfg: EvalConfig, name: str, probs: torch.Tensor, seed: int, de
 
 def rollout_chunks(cfg: EvalConfig) -> list[tuple[int, list[tuple[float, int]]]]:
     """The sweep's ``(R, episode)`` pairs in batched rollouts of ``max_batch``: ``(start, pairs)``
-    each, where ``start`` (the offset of the chunk) seeds that rollout."""
+    each, where ``start`` (the offset of the chunk) seeds that rollout. With ``simulator=bluesky``
+    every rollout is one episode (as with ``max_batch=1``, which gives the same traffic in ours)."""
     pairs = [(float(r), e) for r in cfg.corruption_probs for e in range(cfg.episodes)]
-    return [(start, pairs[start:start + cfg.max_batch]) for start in range(0, len(pairs), cfg.max_batch)]
+    size = 1 if cfg.simulator == "bluesky" else cfg.max_batch
+    return [(start, pairs[start:start + size]) for start in range(0, len(pairs), size)]
 
 
 def evaluate_chunk(cfg: EvalConfig, name: str, label: str, train_seed, mode: str, attack: str, start: int,
@@ -164,7 +179,11 @@ def evaluate_all(cfg: EvalConfig, tasks: list[tuple], bar, sink: Callable[[list[
     chunk, so with several workers the rollouts are spread over processes with a share of the
     threads each; the rows are the same as the serial ones. ``bar`` counts episode-steps; each
     finished rollout's rows go to ``sink`` at once. SIGINT raises :class:`Interrupted` with the rows
-    of the rollouts that finished."""
+    of the rollouts that finished. ``backend=ray``: every rollout a Ray task (:mod:`.ray_sweep`)."""
+    if cfg.backend == "ray":
+        from torchrl_suas.evaluation.ray_sweep import evaluate_on_ray  # imports Ray
+
+        return evaluate_on_ray(cfg, tasks, bar, sink)
     workers = _workers(cfg, len(tasks))
     done: dict[int, list[dict]] = {}
 

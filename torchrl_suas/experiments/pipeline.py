@@ -30,8 +30,10 @@ VARIANTS: dict[str, dict[str, float]] = {
 
 #: Fields that do not change a stage's outputs (excluded from its hash); ``policy`` is an alias that
 #: ``EvalConfig`` resolves into ``policies``, ``workers`` only spreads its policies over processes;
-#: ``overwrite`` and ``fork`` only say what happens to an existing run folder.
-_VOLATILE = ("run_dir", "resume", "progress", "threads", "logger", "device", "policy", "workers", "overwrite", "fork")
+#: ``overwrite`` and ``fork`` only say what happens to an existing run folder; ``backend`` and ``ray``
+#: only say where the rollouts run (the rows are the same).
+_VOLATILE = ("run_dir", "resume", "progress", "threads", "logger", "device", "policy", "workers", "overwrite", "fork",
+             "backend", "ray")
 
 
 def _overrides(values: dict[str, Any], prefix: str = "") -> list[str]:
@@ -50,28 +52,62 @@ def _spec(cfg) -> dict:
     return {k: v for k, v in to_dict(cfg).items() if k not in _VOLATILE}
 
 
+def training_overrides(recipe: str, folder: Path, settings: dict[str, Any], common: dict[str, Any]) -> list[str]:
+    """The overrides of recipe ``recipe`` (``train`` or ``robust``) for a training stage in ``folder``."""
+    return _overrides({**settings, **common}) + [f"run_dir={folder}"]
+
+
+def training_spec(recipe: str, cfg) -> dict:
+    """What a training stage's outputs depend on (its record's spec)."""
+    return {"recipe": recipe, **_spec(cfg)}
+
+
+def train_in_folder(recipe: str, folder: Path, overrides: list[str], log=print, cfg=None) -> dict:
+    """A training stage's work: train in ``folder``, or resume from its latest checkpoint; returns the
+    stage result (``resumed_from_iteration``: the checkpoint's iteration it continued from, 0 if none)."""
+    schema, run = PHASES[recipe]
+    folder = Path(folder)
+    cfg = cfg if cfg is not None else parse_config(schema, overrides)
+    resumed = _latest_iteration(folder)
+    summary = _resume_or_start(folder, schema, overrides, cfg, run, log)
+    return {"checkpoint": str(folder / "checkpoints" / "final.pt"),
+            "agent_transitions": summary["agent_transitions"], "iterations": summary["iteration"],
+            "agent_transitions_per_s": summary["agent_transitions_per_s"],
+            "resumed_from_iteration": resumed,
+            "command": "torchrl-suas " + recipe + " " + " ".join(overrides)}
+
+
+def training_record(record: dict, folder: Path) -> dict:
+    """``record`` pointing at the checkpoint where the folder is now (it may have moved since)."""
+    return {**record, "result": {**record["result"], "checkpoint": str(Path(folder) / "checkpoints" / "final.pt")}}
+
+
 def training_stage(name: str, recipe: str, folder: Path, settings: dict[str, Any], common: dict[str, Any],
                    log=print, progress=None) -> dict:
     """Train (or resume, or skip) one policy with recipe ``train`` or ``robust`` in ``folder``."""
-    schema, run = PHASES[recipe]
+    schema, _ = PHASES[recipe]
     folder = Path(folder)
-    overrides = _overrides({**settings, **common}) + [f"run_dir={folder}"]
+    overrides = training_overrides(recipe, folder, settings, common)
     cfg = parse_config(schema, overrides)
-    spec = {"recipe": recipe, **_spec(cfg)}
-
-    def go():
-        summary = _resume_or_start(folder, schema, overrides, cfg, run, log)
-        return {"checkpoint": str(folder / "checkpoints" / "final.pt"),
-                "agent_transitions": summary["agent_transitions"], "iterations": summary["iteration"],
-                "agent_transitions_per_s": summary["agent_transitions_per_s"],
-                "command": "torchrl-suas " + recipe + " " + " ".join(overrides)}
 
     def verify(record: dict) -> str | None:
         return _checkpoint_matches(folder / "checkpoints" / "final.pt", cfg)
 
-    record = run_stage(name, folder, spec, go, log=log, progress=progress, schema=schema, verify=verify)
-    # the folder may have moved since the record was written: point at the checkpoint where it is now
-    return {**record, "result": {**record["result"], "checkpoint": str(folder / "checkpoints" / "final.pt")}}
+    def go():
+        return train_in_folder(recipe, folder, overrides, log, cfg)
+
+    record = run_stage(name, folder, training_spec(recipe, cfg), go, log=log, progress=progress, schema=schema,
+                       verify=verify)
+    return training_record(record, folder)
+
+
+def _latest_iteration(folder: Path) -> int:
+    """The iteration of ``folder``'s latest checkpoint (0 if there is none or it is unreadable)."""
+    latest = folder / "checkpoints" / "latest.pt"
+    try:
+        return int(load_checkpoint(latest)["state"]["counters"]["iteration"]) if latest.is_file() else 0
+    except (CheckpointError, KeyError, TypeError, ValueError):
+        return 0
 
 
 def _checkpoint_matches(path: Path, cfg) -> str | None:

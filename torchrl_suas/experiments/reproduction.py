@@ -9,6 +9,10 @@ and match its config hash (:mod:`torchrl_suas.runs.stages`):
    stage 2, not trained again), in ``workers`` processes;
 4. ``seed<k>/eval``: the evaluation sweep of the policies over the R grid (``suite=paper``: the
    first-order adversary of the nominal teacher's critic, greedy; ``suite=strongest``: the suite).
+
+With ``backend=ray`` (:mod:`torchrl_suas.experiments.ray_stages`) every training stage of every seed
+is a Ray task and every rollout chunk of the sweeps another; the stages, folders and records are the
+same.
 """
 
 from __future__ import annotations
@@ -26,10 +30,11 @@ from torchrl_suas.evaluation.config import SUITE_EPISODES, SUITE_GRID
 from torchrl_suas.experiments.pipeline import VARIANTS, evaluation_stage, training_stage
 from torchrl_suas.pretrained import available, shipped_path
 from torchrl_suas.runs.compose import load_presets
-from torchrl_suas.runs.config import RecipeConfig, check
+from torchrl_suas.runs.config import RayConfig, RecipeConfig, check, check_backend, to_dict
 
-__all__ = ["PRESETS", "POLICIES", "SUITE_PROTOCOLS", "ReproduceConfig", "stage_plan", "run_seed", "preset_policies",
-           "shipped_seeds", "shipped_policies", "log"]
+__all__ = ["PRESETS", "POLICIES", "SUITE_PROTOCOLS", "ReproduceConfig", "stage_plan", "run_seed", "run_seeds",
+           "preset_policies", "shipped_seeds", "shipped_policies", "log", "train_common", "phase2_jobs",
+           "evaluation_args"]
 
 #: The presets (``conf/preset/<name>.yaml``): ``quick`` (a smoke run), ``paper`` (the paper's
 #: budgets and grid) and ``tuned`` (ours: c_H = 0.01, see docs/training-dynamics.md).
@@ -71,6 +76,9 @@ class ReproduceConfig(RecipeConfig):
     attack from the nominal teacher's critic, greedy actions) or ``strongest`` (``attacks=strongest``,
     greedy and sampled actions, on ``SUITE_GRID`` with ``SUITE_EPISODES`` episodes per R unless
     ``corruption_probs`` / ``episodes`` are given; the paper's protocol is its first entry).
+    backend: ``local`` (this process and ``workers`` processes) or ``ray``: every training stage and
+    every evaluation rollout chunk a Ray task (``ray.address``, ``ray.num_cpus_per_task``,
+    ``ray.max_retries``; ``workers`` is then unused: Ray runs as many tasks as the CPUs allow).
     """
 
     preset: str = "quick"
@@ -84,9 +92,12 @@ class ReproduceConfig(RecipeConfig):
     workers: int = 1
     pretrained: bool = False
     suite: str = "paper"
+    backend: str = "local"
+    ray: RayConfig = field(default_factory=RayConfig)
 
     def __post_init__(self):
         super().__post_init__()
+        check_backend(self.backend)
         check(self.preset in PRESETS, "preset", f"one of {sorted(PRESETS)}", self.preset)
         check(all(v in VARIANTS and v != "full" for v in self.resolved("variants")), "variants",
               f"a subset of {[v for v in VARIANTS if v != 'full']}", self.variants)
@@ -134,6 +145,46 @@ def stage_plan(cfg, seeds, given=(), policies: tuple[str, ...] = POLICIES) -> di
     return plan
 
 
+def train_common(cfg, seed: int) -> dict:
+    """The overrides every training stage of training seed ``seed`` shares."""
+    preset = PRESETS[cfg.preset]
+    return {"seed": seed, "total_agent_transitions": cfg.resolved("total_agent_transitions"),
+            "device": cfg.device, "threads": cfg.threads, "progress": cfg.progress,
+            "logger": {"backend": cfg.logger.backend},
+            "env": {**cfg.env, **preset["train_env"], **cfg.train_env}, **preset["train"], **cfg.train}
+
+
+def phase2_jobs(cfg, checkpoints: dict[str, str]) -> dict[str, dict]:
+    """The robust trainings still to run (name -> robust overrides), teacher = ``checkpoints["nominal"]``."""
+    return {name: {"teacher": checkpoints["nominal"], **VARIANTS["full" if name == "robust" else name]}
+            for name in ["robust", *cfg.resolved("variants")] if name not in checkpoints}
+
+
+def evaluation_args(cfg, seed: int, checkpoints: dict[str, str], policies: tuple[str, ...]) -> tuple:
+    """The arguments of the sweep stage after ``name, folder``: (policies, teacher, sweep, common)."""
+    preset = PRESETS[cfg.preset]
+    sweep = {"episodes": cfg.resolved("episodes"), "corruption_probs": cfg.resolved("corruption_probs"),
+             **SUITE_PROTOCOLS[cfg.suite]}
+    eval_common = {"device": cfg.device, "threads": cfg.threads, "progress": cfg.progress, "workers": cfg.workers,
+                   "env": {**preset["eval_env"], **cfg.env},
+                   "eval_seed": EVAL_SEED_BASE + EVAL_SEED_STRIDE * seed}
+    if cfg.backend == "ray":  # the sweep's rollout chunks as Ray tasks too (empty values: the defaults)
+        eval_common.update(backend="ray", ray={k: v for k, v in to_dict(cfg.ray).items() if v != ""})
+    evaluated = {k: v for k, v in checkpoints.items() if k in policies}
+    return evaluated, checkpoints["nominal"], sweep, eval_common
+
+
+def run_seeds(cfg, root: Path, seeds: list[int], given: dict[int, dict[str, str]],
+              policies: tuple[str, ...] = POLICIES, progress=None) -> dict[int, tuple[list[dict], dict[str, str]]]:
+    """:func:`run_seed` of every seed: one seed after another, or with ``backend=ray`` all at once
+    (:func:`torchrl_suas.experiments.ray_stages.run_seeds_on_ray`)."""
+    if cfg.backend == "ray":
+        from torchrl_suas.experiments.ray_stages import run_seeds_on_ray  # imports Ray
+
+        return run_seeds_on_ray(cfg, root, seeds, given, policies, progress)
+    return {seed: run_seed(cfg, root, seed, given.get(seed), policies, progress) for seed in seeds}
+
+
 def run_seed(cfg, root: Path, seed: int, given: dict[str, str] | None = None,
              policies: tuple[str, ...] = POLICIES, progress=None) -> tuple[list[dict], dict[str, str]]:
     """Stages 1-4 for one training seed; returns their records (the last is the evaluation) and
@@ -143,31 +194,21 @@ def run_seed(cfg, root: Path, seed: int, given: dict[str, str] | None = None,
     (the ``ablate`` recipe's teacher and full run; every policy with ``pretrained=true``).
     ``policies``: which policies the sweep evaluates.
     """
+    if cfg.backend == "ray":
+        return run_seeds(cfg, root, [seed], {seed: dict(given or {})}, policies, progress)[seed]
     folder = root / f"seed{seed}"
-    preset = PRESETS[cfg.preset]
-    common = {"seed": seed, "total_agent_transitions": cfg.resolved("total_agent_transitions"),
-              "device": cfg.device, "threads": cfg.threads, "progress": cfg.progress,
-              "logger": {"backend": cfg.logger.backend},
-              "env": {**cfg.env, **preset["train_env"], **cfg.train_env}, **preset["train"], **cfg.train}
+    common = train_common(cfg, seed)
     checkpoints, records = dict(given or {}), []
     if "nominal" not in checkpoints:
         records.append(training_stage(f"seed{seed}/nominal", "train", folder / "nominal", {}, common, log=log,
                                       progress=progress))
         checkpoints["nominal"] = records[-1]["result"]["checkpoint"]
-    teacher = checkpoints["nominal"]
-    jobs = {name: {"teacher": teacher, **VARIANTS["full" if name == "robust" else name]}
-            for name in ["robust", *cfg.resolved("variants")] if name not in checkpoints}
+    jobs = phase2_jobs(cfg, checkpoints)
     for name, rec in _phase2_stages(cfg, folder, seed, jobs, common, progress).items():
         records.append(rec)
         checkpoints[name] = rec["result"]["checkpoint"]
-    sweep = {"episodes": cfg.resolved("episodes"), "corruption_probs": cfg.resolved("corruption_probs"),
-             **SUITE_PROTOCOLS[cfg.suite]}
-    eval_common = {"device": cfg.device, "threads": cfg.threads, "progress": cfg.progress, "workers": cfg.workers,
-                   "env": {**preset["eval_env"], **cfg.env},
-                   "eval_seed": EVAL_SEED_BASE + EVAL_SEED_STRIDE * seed}
-    evaluated = {k: v for k, v in checkpoints.items() if k in policies}
-    records.append(evaluation_stage(f"seed{seed}/eval", folder / "eval", evaluated, teacher, sweep, eval_common,
-                                    log=log, progress=progress))
+    records.append(evaluation_stage(f"seed{seed}/eval", folder / "eval",
+                                    *evaluation_args(cfg, seed, checkpoints, policies), log=log, progress=progress))
     return records, checkpoints
 
 

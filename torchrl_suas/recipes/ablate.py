@@ -15,6 +15,7 @@ from pathlib import Path
 from torchrl_suas.experiments import report
 from torchrl_suas.experiments.reproduction import ReproduceConfig, run_seed, stage_plan
 from torchrl_suas.runs.config import checkpoint_path
+from torchrl_suas.runs.ray_backend import backend_session
 from torchrl_suas.runs.session import owned_run
 from torchrl_suas.runs.stages import PipelineProgress
 
@@ -41,7 +42,7 @@ def run(cfg: AblateConfig) -> dict:
     """The ``ablate`` recipe; returns ``run_dir``, the ``summary`` and the ``stages``."""
     if not cfg.run_dir:
         cfg.run_dir = str(Path("outputs") / f"ablate-{cfg.preset}")
-    with owned_run(cfg, "ablate", continues=True) as root:
+    with backend_session(cfg), owned_run(cfg, "ablate", continues=True) as root:
         return _ablate(cfg, root)
 
 

@@ -12,6 +12,9 @@ The protocol of the robust-RL literature is a few keys away:
 - ``action_modes=[greedy,sampled]`` evaluates the mode of the policy and samples from it (sampled
   actions draw from torch's generator, seeded with the rollout's seed inside ``fork_rng``, so a
   sweep is reproducible whatever the process layout);
+- ``simulator=bluesky`` lets BlueSky fly the aircraft (:class:`~torchrl_suas.envs.bluesky_env.BlueSkyAirspaceEnv`,
+  the ``[bluesky]`` extra; one BlueSky per worker process, one episode per rollout), on the traffic
+  that ``simulator=airspace max_batch=1`` gives our simulator (the sim-to-sim cross-check);
 - policies of several training seeds (``policies=[robust,robust_seed1,...]``) are pooled per label
   (``robust``), and the statistics resample training seeds and episodes (:mod:`torchrl_suas.analysis`).
 
@@ -39,6 +42,7 @@ from __future__ import annotations
 
 from torchrl_suas.evaluation.config import EvalConfig
 from torchrl_suas.evaluation.sweep import run_evaluation
+from torchrl_suas.runs.ray_backend import backend_session
 
 __all__ = ["EvalConfig", "run"]
 
@@ -46,5 +50,8 @@ __all__ = ["EvalConfig", "run"]
 def run(cfg: EvalConfig) -> dict:
     """Sweep ``cfg.policies`` over ``cfg.corruption_probs`` x attacks x action modes and write the
     outputs above; returns ``{"run_dir", "summary", "strongest"}``. The composition (sweep tasks,
-    run folder, rollouts, analysis, outputs) is :func:`torchrl_suas.evaluation.sweep.run_evaluation`."""
-    return run_evaluation(cfg)
+    run folder, rollouts, analysis, outputs) is :func:`torchrl_suas.evaluation.sweep.run_evaluation`.
+    ``backend=ray``: Ray is connected first (a bad ``ray.address`` leaves no folder) and every
+    rollout chunk is a Ray task."""
+    with backend_session(cfg):
+        return run_evaluation(cfg)

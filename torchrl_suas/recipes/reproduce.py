@@ -27,9 +27,10 @@ from pathlib import Path
 from torchrl_suas.analysis.tables import read_episodes_csv, strongest_rows, summarise, write_csv
 from torchrl_suas.evaluation.suite import SUITES
 from torchrl_suas.experiments import report
-from torchrl_suas.experiments.reproduction import PRESETS, ReproduceConfig, run_seed, shipped_policies, stage_plan
+from torchrl_suas.experiments.reproduction import PRESETS, ReproduceConfig, run_seeds, shipped_policies, stage_plan
 from torchrl_suas.runs.config import scenario as make_scenario
 from torchrl_suas.runs.config import to_yaml
+from torchrl_suas.runs.ray_backend import backend_session
 from torchrl_suas.runs.session import owned_run
 from torchrl_suas.runs.stages import PipelineProgress
 
@@ -40,7 +41,8 @@ def run(cfg: ReproduceConfig) -> dict:
     """The ``reproduce`` recipe; returns ``run_dir``, ``report``, the paper-protocol ``summary`` and the ``stages``."""
     if not cfg.run_dir:  # a fixed folder, so that the same command continues an interrupted run
         cfg.run_dir = str(Path("outputs") / f"reproduce-{cfg.preset}{'-pretrained' if cfg.pretrained else ''}")
-    with owned_run(cfg, "reproduce", continues=True) as root:
+    # backend=ray: Ray first (a bad ray.address leaves no folder), then every training stage a Ray task
+    with backend_session(cfg), owned_run(cfg, "reproduce", continues=True) as root:
         return _reproduce(cfg, root)
 
 
@@ -49,8 +51,7 @@ def _reproduce(cfg: ReproduceConfig, root: Path) -> dict:
     given = {seed: shipped_policies(cfg, seed) if cfg.pretrained else {} for seed in seeds}
     progress = PipelineProgress(stage_plan(cfg, seeds, given[seeds[0]]), enabled=cfg.progress, desc="reproduce")
     stages, rows, fractions, first = [], [], {}, None
-    for seed in seeds:
-        records, checkpoints = run_seed(cfg, root, seed, given[seed], progress=progress)
+    for seed, (records, checkpoints) in run_seeds(cfg, root, seeds, given, progress=progress).items():
         first = first or checkpoints
         stages += records
         rows += read_episodes_csv(records[-1]["result"]["episodes_csv"], train_seed=seed)

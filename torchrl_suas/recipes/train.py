@@ -5,7 +5,8 @@ observations (``R = 0``), composed of TorchRL parts (:mod:`torchrl_suas.training
 
 - env: the batched :class:`~torchrl_suas.envs.AirspaceEnv` (``num_envs`` airspaces);
 - collector: a :class:`~torchrl.collectors.Collector` (``collector_workers > 1``: a multi-process
-  ``MultiSyncCollector``, one batched env per worker);
+  ``MultiSyncCollector``, one batched env per worker; ``collector.backend=ray
+  collector.num_collectors=N``: TorchRL's Ray collector, :mod:`torchrl_suas.training.ray_collector`);
 - model: :func:`~torchrl_suas.models.make_actor_critic` (``model.*``);
 - advantage: :class:`~torchrl.objectives.value.GAE` (lambda 0.95, gamma 0.99) on active aircraft
   (:mod:`torchrl_suas.training.advantage`), with the critic predicting standardised returns

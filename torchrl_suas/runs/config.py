@@ -10,6 +10,8 @@ validated by constructing it.
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -40,6 +42,45 @@ class LoggerConfig:
         check(self.backend in ("csv", "wandb", "none"), "logger.backend", "one of csv, wandb, none", self.backend)
         check(self.wandb_mode in ("offline", "online", "disabled"), "logger.wandb_mode",
               "one of offline, online, disabled", self.wandb_mode)
+
+
+#: ``backend=`` of the recipes that spread independent work (``evaluate``, ``ablate``, ``reproduce``):
+#: ``local`` (this machine's processes, ``workers``) or ``ray`` (Ray tasks, ``ray.*``).
+BACKENDS = ("local", "ray")
+#: ``ray.address``: empty, ``auto``, ``ray://<host>:<port>`` (Ray Client) or ``<host>:<port>`` (a GCS).
+_RAY_ADDRESS = re.compile(r"^(auto|(ray://)?[A-Za-z0-9_.\-]+:[0-9]{1,5})$")
+
+
+@dataclass
+class RayConfig:
+    """Ray settings of ``backend=ray`` (:mod:`torchrl_suas.runs.ray_backend`).
+
+    address: empty: a local Ray instance started for the run and shut down after it; ``auto``: the
+        cluster that ``ray start`` runs on this machine; ``ray://<head>:10001``: Ray Client;
+        ``<head>:6379``: a cluster's GCS address.
+    num_cpus_per_task: CPUs Ray reserves for each task (a training stage, an evaluation rollout
+        chunk); a task runs that many torch threads unless ``threads`` is set.
+    max_retries: how often Ray reruns a task whose worker process died (a training task resumes from
+        its stage's latest checkpoint).
+    """
+
+    address: str = ""
+    num_cpus_per_task: float = 1.0
+    max_retries: int = 3
+
+    def __post_init__(self):
+        check(not self.address or bool(_RAY_ADDRESS.match(self.address)), "ray.address",
+              "empty (a local Ray instance), auto, ray://<host>:<port> or <host>:<port>", self.address)
+        check(self.num_cpus_per_task > 0, "ray.num_cpus_per_task", "> 0", self.num_cpus_per_task)
+        check(self.max_retries >= 0, "ray.max_retries", ">= 0", self.max_retries)
+
+
+def check_backend(backend: str, key: str = "backend") -> None:
+    """``backend`` is one of :data:`BACKENDS`, and Ray is installed if it is ``ray``."""
+    check(backend in BACKENDS, key, f"one of {', '.join(BACKENDS)}", backend)
+    if backend == "ray" and importlib.util.find_spec("ray") is None:
+        raise ConfigError(f"{key}: ray needs Ray, which is not installed here "
+                          "(pip install -c constraints.txt -e '.[distributed]')")
 
 
 @dataclass
@@ -149,8 +190,13 @@ def with_added_defaults(recorded: dict[str, Any], schema: type) -> dict[str, Any
     older code computed, so it does not invalidate older records and checkpoints."""
     out = dict(recorded)
     for f in dataclasses.fields(schema):
-        if f.name not in out and f.default is not dataclasses.MISSING:
+        if f.name in out:
+            continue
+        if f.default is not dataclasses.MISSING:
             out[f.name] = f.default
+        elif f.default_factory is not dataclasses.MISSING:  # e.g. a nested group such as collector.*
+            value = f.default_factory()
+            out[f.name] = to_dict(value) if dataclasses.is_dataclass(value) else value
     return out
 
 

@@ -151,12 +151,12 @@ class PipelineProgress:
         self.bar.close()
 
 
-def run_stage(name: str, folder: Path, spec: dict, fn: Callable[[], dict], log=print,
-              progress: PipelineProgress | None = None, schema: type | None = None,
-              verify: Callable[[dict], str | None] | None = None) -> dict:
-    """Run ``fn`` unless ``folder`` already holds this stage with the same spec (see :func:`completed`
-    for ``schema``) and ``verify(record)`` finds its outputs consistent (it returns a reason if not);
-    returns its record. A record that does not match is reported with every differing key."""
+def up_to_date(name: str, folder: Path, spec: dict, log=print, schema: type | None = None,
+               verify: Callable[[dict], str | None] | None = None) -> dict | None:
+    """The record of ``folder`` if it holds this stage with the same spec (see :func:`completed` for
+    ``schema``) and ``verify(record)`` finds its outputs consistent (it returns a reason if not);
+    ``None`` (the stage has to run) otherwise. A record that does not match is reported with every
+    differing key."""
     folder = Path(folder)
     requested = fingerprint(spec)
     old = read_record(folder)
@@ -171,6 +171,25 @@ def run_stage(name: str, folder: Path, spec: dict, fn: Callable[[], dict], log=p
             + "\n  ".join(differences(found, requested) or ["(an unreadable record)"]))
     if record is not None:
         log(f"[{name}] up to date (skipped; {record['wall_s']:.0f} s when it ran)")
+    return record
+
+
+def record_stage(name: str, folder: Path, spec: dict, result: dict, wall_s: float, log=print) -> dict:
+    """Write ``<folder>/stage.json`` for a stage that has just completed; returns the record."""
+    requested = fingerprint(spec)
+    record = {"stage": name, "hash": spec_hash(requested), "spec": spec, "fingerprint": requested, "result": result,
+              "wall_s": wall_s, "finished": time.strftime("%Y-%m-%d %H:%M:%S")}
+    write_json_atomic(Path(folder) / MARKER, record)
+    log(f"[{name}] done in {record['wall_s']:.0f} s")
+    return record
+
+
+def run_stage(name: str, folder: Path, spec: dict, fn: Callable[[], dict], log=print,
+              progress: PipelineProgress | None = None, schema: type | None = None,
+              verify: Callable[[dict], str | None] | None = None) -> dict:
+    """Run ``fn`` unless the stage is :func:`up_to_date`; returns its record (:func:`record_stage`)."""
+    record = up_to_date(name, folder, spec, log=log, schema=schema, verify=verify)
+    if record is not None:
         if progress is not None:
             progress.skipped(name)
         return record
@@ -179,10 +198,7 @@ def run_stage(name: str, folder: Path, spec: dict, fn: Callable[[], dict], log=p
         progress.started(name)
     start = time.perf_counter()
     result = fn()
-    record = {"stage": name, "hash": spec_hash(requested), "spec": spec, "fingerprint": requested, "result": result,
-              "wall_s": time.perf_counter() - start, "finished": time.strftime("%Y-%m-%d %H:%M:%S")}
-    write_json_atomic(folder / MARKER, record)
-    log(f"[{name}] done in {record['wall_s']:.0f} s")
+    record = record_stage(name, folder, spec, result, time.perf_counter() - start, log=log)
     if progress is not None:
         progress.finished(name)
     return record

@@ -128,8 +128,14 @@ def make_collector(cfg: TrainConfig, env_factory: EnvFactory, policy, env: EnvBa
     """A ``Collector`` (``collector_workers == 1``, over ``env`` if given) or a ``MultiSyncCollector``.
 
     Endless (``total_frames=-1``): :func:`train` stops on its own budget. Batches are
-    ``[num_envs, rollout_steps]`` with the last dim named ``"time"``.
+    ``[num_envs, rollout_steps]`` with the last dim named ``"time"``. ``collector.backend=ray``:
+    TorchRL's Ray collector (:func:`~torchrl_suas.training.ray_collector.make_ray_collector`; the
+    actors build their own envs, so ``env`` is not used and the collector's ``env`` is ``None``).
     """
+    if cfg.collector.backend == "ray":
+        from torchrl_suas.training.ray_collector import make_ray_collector  # imports Ray
+
+        return make_ray_collector(cfg, env_factory, policy)
     common = dict(frames_per_batch=cfg.frames_per_batch, total_frames=-1, exploration_type=ExplorationType.RANDOM,
                   auto_register_policy_transforms=False)
     if cfg.collector_workers == 1:

@@ -12,14 +12,39 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from torchrl_suas.models import SUASActorCriticConfig
-from torchrl_suas.runs.config import ConfigError, RecipeConfig, check, check_loadable, checkpoint_path
+from torchrl_suas.runs.config import ConfigError, RecipeConfig, check, check_backend, check_loadable, checkpoint_path
 from torchrl_suas.training.schedules import ENTROPY_SCHEDULES
 
-__all__ = ["TrainConfig", "RobustConfig", "PAPER_CURRICULUM", "CURRICULUM_MODES"]
+__all__ = ["TrainConfig", "RobustConfig", "CollectorConfig", "PAPER_CURRICULUM", "CURRICULUM_MODES"]
 
 #: The R values of the paper's phase-2 curriculum (Algorithm 1, line 7).
 PAPER_CURRICULUM = (0.0, 0.05, 0.15, 0.25, 0.35, 0.5)
 CURRICULUM_MODES = ("staged", "sampled")
+
+
+@dataclass
+class CollectorConfig:
+    """Where the training data is collected (the learner always stays in this process).
+
+    backend: ``local`` (a ``Collector`` here, or ``collector_workers`` ``MultiSyncCollector``
+        processes) or ``ray``: ``num_collectors`` Ray actors, TorchRL's ``Collector(backend="ray")``
+        (:mod:`torchrl_suas.training.ray_collector`), each with its own env of
+        ``num_envs / num_collectors`` airspaces. With no Ray instance running, a local one is started
+        for the run (set ``RAY_ADDRESS`` to use a cluster).
+    num_collectors: Ray collector actors (``backend=ray`` only).
+    num_cpus: CPUs Ray reserves for each collector actor.
+    """
+
+    backend: str = "local"
+    num_collectors: int = 1
+    num_cpus: float = 1.0
+
+    def __post_init__(self):
+        check_backend(self.backend, "collector.backend")
+        check(self.num_collectors >= 1, "collector.num_collectors", "an int >= 1", self.num_collectors)
+        check(self.backend == "ray" or self.num_collectors == 1, "collector.num_collectors",
+              "1 with collector.backend=local (local processes are collector_workers)", self.num_collectors)
+        check(self.num_cpus > 0, "collector.num_cpus", "> 0", self.num_cpus)
 
 
 @dataclass
@@ -35,6 +60,7 @@ class TrainConfig(RecipeConfig):
             boundaries fall on iteration boundaries, see "Exact resume" in :mod:`torchrl_suas.training.loop`).
             One iteration is ``num_envs * rollout_steps`` env frames, ~17 active aircraft each.
         collector_workers: 1: ``Collector`` in this process; > 1: ``MultiSyncCollector`` processes.
+        collector: :class:`CollectorConfig`, e.g. ``collector.backend=ray collector.num_collectors=2``.
     PPO (paper Section IV-A unless marked)
         epochs 8, lr 2.5e-4, gamma 0.99, lmbda 0.95, clip_epsilon 0.2, critic_coeff c_V 0.5,
         entropy_coeff c_H 0.1, loss_critic_type "l2" (the squared error of eq:robust_value_loss);
@@ -68,6 +94,7 @@ class TrainConfig(RecipeConfig):
     num_envs: int = 16
     rollout_steps: int = 100
     collector_workers: int = 1
+    collector: CollectorConfig = field(default_factory=CollectorConfig)
     epochs: int = 8
     minibatch_size: int = 1024
     lr: float = 2.5e-4
@@ -113,6 +140,12 @@ class TrainConfig(RecipeConfig):
               f"a multiple of collector_workers = {self.collector_workers}", self.num_envs)
         check(self.device == "cpu" or self.collector_workers == 1, "collector_workers",
               "1 unless device=cpu", self.collector_workers)
+        if self.collector.backend == "ray":
+            check(self.collector_workers == 1, "collector_workers", "1 with collector.backend=ray "
+                  "(the Ray collectors are collector.num_collectors)", self.collector_workers)
+            check(self.num_envs % self.collector.num_collectors == 0, "num_envs",
+                  f"a multiple of collector.num_collectors = {self.collector.num_collectors}", self.num_envs)
+            check(self.device == "cpu", "device", "cpu with collector.backend=ray", self.device)
         self.model_config()  # validates model.*
         check(not self.fork or bool(self.resume), "fork", "used with resume=<checkpoint>", self.fork)
         if self.resume:

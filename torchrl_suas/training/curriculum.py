@@ -2,7 +2,8 @@
 
 ``staged`` (default) walks the list in equal shares of the budget; ``sampled`` draws one value per
 iteration from a generator seeded by ``(seed, iteration)``, so a resumed run draws the same values.
-:class:`CurriculumHook` sets the transform's ``corruption_prob`` before each collection.
+:class:`CurriculumHook` sets the transform's ``corruption_prob`` before each collection (with
+``collector.backend=ray``, on every Ray actor's transform).
 """
 
 from __future__ import annotations
@@ -39,10 +40,19 @@ class CurriculumHook(TrainHook):
     name = "curriculum"
 
     def on_iteration_start(self, ctx: TrainContext) -> None:
-        transform = ctx.env.transform
+        seed = None
         if ctx.state.steps_into_episode == 0:  # the loop has just started a new episode
-            transform.set_seed(episode_seed(ctx.cfg.seed + SPOOF_SEED_OFFSET, ctx.state.episodes_started))
-        transform.corruption_prob = curriculum_value(ctx.cfg, ctx.state.agent_transitions, ctx.state.iteration)
+            seed = episode_seed(ctx.cfg.seed + SPOOF_SEED_OFFSET, ctx.state.episodes_started)
+        prob = curriculum_value(ctx.cfg, ctx.state.agent_transitions, ctx.state.iteration)
+        if ctx.env is None:  # collector.backend=ray: the transforms live in the Ray actors
+            ctx.collector.set_spoof(prob, seed)
+            self._remote_prob = prob
+            return
+        transform = ctx.env.transform
+        if seed is not None:
+            transform.set_seed(seed)
+        transform.corruption_prob = prob
 
     def on_iteration_end(self, ctx: TrainContext, metrics: dict) -> None:
-        metrics["train/corruption_prob"] = float(ctx.env.transform.corruption_prob.mean())
+        prob = self._remote_prob if ctx.env is None else float(ctx.env.transform.corruption_prob.mean())
+        metrics["train/corruption_prob"] = prob
