@@ -5,7 +5,6 @@ as a ``.scn`` file (checked by parsing it back against an independent AirspaceEn
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import pytest
 import torch
@@ -123,17 +122,6 @@ def test_cli_writes_the_file_and_refuses_bad_input_before_writing(tmp_path, caps
 # ---------------------------------------------------------------------------------------- BlueSky
 # The [bluesky] extra is in the README's test install: a missing BlueSky fails here, it is not skipped.
 import bluesky  # noqa: E402,F401
-
-from torchrl_suas.envs.bluesky import init_bluesky  # noqa: E402
-
-
-@pytest.fixture(scope="module")
-def bs(tmp_path_factory):
-    home_folder = Path.home() / "bluesky"
-    existed = home_folder.exists()
-    sim = init_bluesky(tmp_path_factory.mktemp("bluesky"))
-    assert existed or not home_folder.exists(), "BlueSky wrote ~/bluesky"
-    return sim
 
 
 def test_bluesky_runs_the_exported_file_with_our_aircraft_at_our_times(bs, tmp_path):

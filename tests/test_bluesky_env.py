@@ -9,7 +9,6 @@ from __future__ import annotations
 import csv
 import math
 import statistics
-from pathlib import Path
 
 import bluesky  # noqa: F401  (the extra is installed by the README's test command)
 import pytest
@@ -20,7 +19,7 @@ from torchrl.envs.utils import check_env_specs
 from torchrl_suas.cli import main
 from torchrl_suas.envs import AirspaceEnv, RandomPolicy, Route, RouteNetwork, ScenarioConfig
 from torchrl_suas.envs.bluesky import KT, FT, cas_to_tas
-from torchrl_suas.envs.bluesky_env import BlueSkyAirspaceEnv, local_xy, start_bluesky
+from torchrl_suas.envs.bluesky_env import BlueSkyAirspaceEnv, local_xy
 from torchrl_suas.envs.keys import ACTION_KEY, CLEAN_OBS_KEY, CORRUPTED_KEY, OBS_KEY
 from torchrl_suas.experiments.crosscheck import (TARGETS, compare_episodes, compare_flights, no_control_summary,
                                                  trace_episode)
@@ -42,15 +41,6 @@ def small_network(scale: float = 0.15) -> RouteNetwork:
 
 #: 100 steps of crossing and merging traffic on the scaled network (no deferred arrival).
 DENSE = ScenarioConfig(horizon=100, n_slots=32, min_headway=8.0, arrival_rate=0.07, network=small_network())
-
-
-@pytest.fixture(scope="module")
-def bs(tmp_path_factory):
-    home_folder = Path.home() / "bluesky"
-    existed = home_folder.exists()
-    sim = start_bluesky(tmp_path_factory.mktemp("bluesky"))
-    assert existed or not home_folder.exists(), "BlueSky wrote ~/bluesky"
-    return sim
 
 
 def test_specs_are_airspace_envs_and_check_env_specs_passes(bs):
