@@ -37,22 +37,18 @@ from torchrl_suas.training.builders import episode_seed
 
 
 class KeepBatches(TrainHook):
-    """Keeps a copy of every collected batch, the loop's logged wall-clock timings and its CPU time
-    (iteration start to end, less the time spent copying the batch here)."""
+    """Keeps a copy of every collected batch (and the CPU time the copies took, which the loop's
+    ``cpu_time`` includes) and the loop's logged wall-clock timings."""
 
     def __init__(self) -> None:
-        self.batches, self.collect_s, self.update_s, self.cpu_s = [], 0.0, 0.0, 0.0
-
-    def on_iteration_start(self, ctx) -> None:
-        self._cpu0 = time.process_time()
+        self.batches, self.copy_s, self.collect_s, self.update_s = [], 0.0, 0.0, 0.0
 
     def on_batch(self, ctx, data) -> None:
         t0 = time.process_time()
         self.batches.append(data.select(OBSERVATION_KEY, INTRUDER_MASK_KEY, MASK_KEY, ACTION_KEY).clone())
-        self._cpu0 += time.process_time() - t0
+        self.copy_s += time.process_time() - t0
 
     def on_iteration_end(self, ctx, metrics) -> None:
-        self.cpu_s += time.process_time() - self._cpu0
         self.collect_s += metrics["time/collect_s"]
         self.update_s += metrics["time/update_s"]
 
@@ -110,7 +106,7 @@ def main(argv=None) -> None:
     n = summary["agent_transitions"]
     floor = floor_times(cfg, keep.batches)
     us = lambda s: 1e6 * s / n  # noqa: E731
-    loop = keep.cpu_s
+    loop = summary["cpu_time"] - keep.copy_s
     print(f"threads={args.threads}, {args.iterations} iterations, {n:,} agent-transitions, "
           f"epochs={cfg.epochs}, minibatch={cfg.minibatch_size}, num_envs={cfg.num_envs}, T={cfg.rollout_steps}")
     print(f"loop:  {us(loop):7.1f} us/agent-transition of CPU time; wall-clock {us(summary['wall_time']):.1f} "
