@@ -211,6 +211,46 @@ def test_attention_matches_naive_per_head_loop():
         torch.testing.assert_close(out[i], expected, atol=1e-5, rtol=1e-5)
 
 
+def test_attention_packed_keys_equal_dense_keys():
+    """``index=``: the present rows packed [P, E] give the dense layout's output."""
+    torch.manual_seed(4)
+    att = MaskedAttentionPooling(8, 2)
+    torch.nn.init.normal_(att.null_value)
+    q_in, k_in = torch.randn(4, 8), torch.randn(4, 3, 8)
+    mask = torch.tensor([[1, 1, 1], [1, 0, 1], [0, 0, 0], [0, 1, 0]], dtype=torch.bool)
+    index = mask.nonzero(as_tuple=True)
+    assert torch.equal(att(q_in, k_in[index], mask, index), att(q_in, k_in, mask))
+
+
+def test_encoder_gathers_present_rows_as_the_static_shape_path(ac, monkeypatch):
+    """The encoder on the present intruder rows only (the default) gives the same embedding and
+    input gradient as the static-shape path that encodes every row (torch.export, vmap)."""
+    import torchrl_suas.models.attention as attention
+
+    obs, mask = random_observation((6, 5), generator=torch.Generator().manual_seed(9))
+    weights = torch.linspace(-1, 1, ac.encoder.out_features)
+
+    def embedding_and_grad():
+        x = obs.clone().requires_grad_(True)
+        emb = ac.encoder(x, mask)
+        (grad,) = torch.autograd.grad((emb * weights).sum(), x)
+        return emb.detach(), grad
+
+    packed = embedding_and_grad()
+    monkeypatch.setattr(attention, "static_shapes", lambda: True)
+    dense = embedding_and_grad()
+    assert 0 < int(mask[..., 1:].sum()) < mask[..., 1:].numel()
+    assert torch.equal(packed[0], dense[0]) and torch.equal(packed[1], dense[1])
+    assert torch.equal(packed[1][~mask], torch.zeros_like(packed[1][~mask]))  # padded rows: no gradient
+
+
+def test_encoder_under_vmap_uses_static_shapes(ac):
+    """TorchRL's GAE calls the critic under torch.vmap, where nonzero() has no batching rule."""
+    obs, mask = random_observation((3, 2, 4))
+    batched = torch.vmap(ac.encoder, in_dims=(0, 0))(obs, mask)
+    torch.testing.assert_close(batched, ac.encoder(obs, mask))
+
+
 # --------------------------------------------------------------------------- gradients
 def test_value_gradient_wrt_physical_observation(ac):
     n_present = torch.tensor([[0, 1, 5], [3, 0, 2]])

@@ -20,7 +20,7 @@ from torch import nn
 from torchrl_suas.models.config import SUASActorCriticConfig
 from torchrl_suas.models.normalization import N_NORMALIZED_FEATURES, N_RAW_FEATURES, normalize_rows
 
-__all__ = ["fc_leaky_relu", "MaskedAttentionPooling", "SUASEncoder"]
+__all__ = ["fc_leaky_relu", "static_shapes", "MaskedAttentionPooling", "SUASEncoder"]
 
 
 def fc_leaky_relu(in_features: int, hidden: int, layers: int, negative_slope: float) -> nn.Sequential:
@@ -29,6 +29,13 @@ def fc_leaky_relu(in_features: int, hidden: int, layers: int, negative_slope: fl
     for i in range(layers):
         modules += [nn.Linear(in_features if i == 0 else hidden, hidden), nn.LeakyReLU(negative_slope)]
     return nn.Sequential(*modules)
+
+
+def static_shapes() -> bool:
+    """Whether the encoder must avoid data-dependent shapes (``nonzero``): under ``torch.export``
+    (the ONNX / ``pt2`` export) and under a functorch transform such as ``torch.vmap`` (TorchRL's
+    GAE calls the critic under ``vmap`` over its parameter sets)."""
+    return torch.compiler.is_exporting() or torch._C._functorch.peek_interpreter_stack() is not None
 
 
 class MaskedAttentionPooling(nn.Module):
@@ -45,6 +52,10 @@ class MaskedAttentionPooling(nn.Module):
     - with intruders, the null slot lets the attention down-weight all of them at once.
 
     Shapes: ``query [M, E]``, ``keys [M, m, E]``, ``mask [M, m]`` (True = real) -> ``[M, E]``.
+    With ``index=(i, j)`` (``mask.nonzero(as_tuple=True)``), ``keys`` holds the real rows only,
+    packed ``[P, E]`` (row ``p`` is intruder ``j[p]`` of aircraft ``i[p]``): the key/value projection
+    then runs on those ``P`` rows, and absent rows get zero keys and values, which their zero weight
+    ignores, so both layouts give the same output.
     """
 
     def __init__(self, embed_dim: int, num_heads: int) -> None:
@@ -59,17 +70,24 @@ class MaskedAttentionPooling(nn.Module):
         self.null_key = nn.Parameter(torch.zeros(embed_dim))
         self.null_value = nn.Parameter(torch.zeros(embed_dim))
 
-    def forward(self, query: torch.Tensor, keys: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-        M, m, E = keys.shape
+    def forward(self, query: torch.Tensor, keys: torch.Tensor, mask: torch.Tensor,
+                index: tuple[torch.Tensor, torch.Tensor] | None = None) -> torch.Tensor:
+        M, m = mask.shape
+        E = query.shape[-1]
         h, d = self.num_heads, self.head_dim
-        q = self.q_proj(query).view(M, 1, h, d)
-        k, v = self.kv_proj(keys).view(M, m, 2, h, d).unbind(2)
+        if index is None:  # every (aircraft, slot) row; the absent ones are masked out of the softmax
+            index = (torch.arange(M, device=mask.device).repeat_interleave(m), torch.arange(m, device=mask.device).repeat(M))
+            keys = keys.reshape(M * m, E)
+        i, j = index
+        q = self.q_proj(query).view(M, h, d)
+        k, v = self.kv_proj(keys).view(-1, 2, h, d).unbind(1)  # [P, h, d]
         # Per-head dot products as broadcast products: much faster on CPU than M tiny bmm's.
-        null_logit = (q * self.null_key.view(1, 1, h, d)).sum(-1)  # [M, 1, h]
-        logits = torch.cat([null_logit, (q * k).sum(-1)], dim=1) / math.sqrt(d)  # [M, 1+m, h]
-        valid = torch.cat([mask.new_ones(M, 1), mask], dim=1).unsqueeze(-1)  # [M, 1+m, 1]
-        weights = torch.softmax(logits.masked_fill(~valid, float("-inf")), dim=1).unsqueeze(-1)
-        pooled = weights[:, 0] * self.null_value.view(1, h, d) + (weights[:, 1:] * v).sum(1)
+        null_logit = (q * self.null_key.view(1, h, d)).sum(-1) / math.sqrt(d)  # [M, h]
+        logits = null_logit.new_full((M, m, h), float("-inf")).index_put(index, (q[i] * k).sum(-1) / math.sqrt(d))
+        logits = logits.masked_fill(~mask.unsqueeze(-1), float("-inf"))  # [M, m, h]
+        weights = torch.softmax(torch.cat([null_logit.unsqueeze(1), logits], dim=1), dim=1)  # [M, 1+m, h]
+        pooled = (weights[:, 0].unsqueeze(-1) * self.null_value.view(1, h, d)).index_add(
+            0, i, weights[:, 1:][index].unsqueeze(-1) * v)  # [M, h, d]
         return self.out_proj(pooled.reshape(M, E))
 
 
@@ -82,8 +100,11 @@ class SUASEncoder(nn.Module):
 
     ``forward(observation, intruder_mask)``: ``observation`` float ``[*B, 1+m, 6]`` in physical
     units (Section II-A), ``intruder_mask`` bool ``[*B, 1+m]`` (row 0, the ownship, is ignored
-    here). Returns ``[*B, 2 * hidden]``. Padded intruder rows are replaced by zeros *before*
-    encoding (``torch.where``), so even NaN/inf padding cannot reach the output or its gradient.
+    here). Returns ``[*B, 2 * hidden]``. Only the present intruder rows are encoded (gathered with
+    ``intruder_mask.nonzero()``; a few percent of the rows in a typical airspace), so padded rows,
+    even NaN/inf ones, cannot reach the output or its gradient. Where shapes must be static
+    (:func:`static_shapes`: ``torch.export``, ``torch.vmap``) every row is encoded, padded rows
+    replaced by zeros first (``torch.where``), with the same result.
     """
 
     def __init__(self, n_intruders: int, config: SUASActorCriticConfig | None = None) -> None:
@@ -118,9 +139,12 @@ class SUASEncoder(nn.Module):
         present = intruder_mask.reshape(-1, self.n_intruders + 1)[:, 1:].to(torch.bool)
         scales = self.config.scales
         own = normalize_rows(obs[:, 0], scales.position, scales)
-        intruders = torch.where(present.unsqueeze(-1), obs[:, 1:], obs.new_zeros(()))
-        intruders = normalize_rows(intruders, scales.relative_position, scales)
+        if static_shapes():
+            index, intruders = None, torch.where(present.unsqueeze(-1), obs[:, 1:], obs.new_zeros(()))
+        else:
+            index = present.nonzero(as_tuple=True)
+            intruders = obs[:, 1:][index]  # [P, 6]
         h_own = self.ownship_encoder(own)
-        h_int = self.intruder_encoder(intruders)
-        pooled = self.attention(h_own, h_int, present)
+        h_int = self.intruder_encoder(normalize_rows(intruders, scales.relative_position, scales))
+        pooled = self.attention(h_own, h_int, present, index)
         return torch.cat([h_own, pooled], dim=-1).reshape(*lead, self.out_features)
