@@ -86,3 +86,26 @@ def test_score_matrix_and_duplicates():
         score_matrix(rows[:3], "nmac_events")
     with pytest.raises(ValueError, match="duplicate evaluation rows for policy='p' train_seed=0"):
         check_unique(rows + rows[:1])
+
+
+def test_pool_seeds_by_hand():
+    """Two seeds' sweeps pooled: the strongest attack per seed, the cell means over both seeds'
+    episodes, and completed_fraction the mean of the seeds' own fractions."""
+    from torchrl_suas.analysis.tables import pool_seeds
+
+    def episodes(a_nmacs, b_nmacs):
+        return [dict(_row("p", None, 0.5, a, e, x), min_separation=50.0, completed_flights=20.0, mean_delay=10.0,
+                     nmac_time=0.0, los_events=0.0)
+                for a, values in (("a", a_nmacs), ("b", b_nmacs)) for e, x in enumerate(values)]
+
+    def summary(fraction):
+        return [{"policy": "p", "R": 0.5, "action_mode": "greedy", "attack": a, "completed_fraction": fraction}
+                for a in ("a", "b")]
+
+    table, cells, pooled = pool_seeds({0: (episodes([1, 1], [0, 3]), summary(0.8)),
+                                       1: (episodes([4, 2], [1, 1]), summary(1.0))}, ["a", "b"])
+    assert {(t["train_seed"], t["strongest_attack"], t["nmac_events"]) for t in table} == {(0, "b", 1.5), (1, "a", 3.0)}
+    cell = {c["attack"]: c for c in cells}
+    assert cell["strongest"]["nmac_events_mean"] == pytest.approx((0 + 3 + 4 + 2) / 4)
+    assert cell["a"]["nmac_events_mean"] == pytest.approx(2.0) and cell["a"]["completed_fraction"] == pytest.approx(0.9)
+    assert len(pooled) == 8 + 4 and all(r["train_seed"] in (0, 1) for r in pooled)

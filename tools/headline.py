@@ -14,7 +14,7 @@ import argparse
 import csv
 from pathlib import Path
 
-from torchrl_suas.analysis.tables import improvements, read_episodes_csv, strongest_rows
+from torchrl_suas.analysis.tables import improvements, pool_seeds, read_episodes_csv, strongest_rows
 from torchrl_suas.evaluation.suite import SUITES
 
 
@@ -22,17 +22,31 @@ def _f(x, digits: int = 2) -> str:
     return "n/a" if x in ("", "nan", None) else f"{float(x):.{digits}f}"
 
 
+def _per_seed(folder: Path) -> dict:
+    """``{training seed: (episode rows, summary rows)}`` of every finished ``seed<k>/eval`` sweep."""
+    out = {}
+    for path in sorted(folder.glob("seed*/eval/episodes.csv")):
+        with open(path.parent / "summary.csv", newline="") as f:
+            summary = [dict(s, R=float(s["R"]), completed_fraction=float(s["completed_fraction"] or "nan"))
+                       for s in csv.DictReader(f)]
+        out[int(path.parent.parent.name[4:])] = (read_episodes_csv(path), summary)
+    return out
+
+
 def _cells(folder: Path) -> dict:
-    rows = [r for r in csv.DictReader(open(folder / "results_all.csv")) if r["attack"] == "strongest"]
-    return {(r["policy"], float(r["R"]), r["action_mode"]): r for r in rows}
+    """(policy, R, mode) -> the strongest attack's pooled cell: from ``results_all.csv``, or, for a run
+    that has not finished every seed, pooled here from the finished seeds' sweeps."""
+    if (folder / "results_all.csv").is_file():
+        rows = list(csv.DictReader(open(folder / "results_all.csv")))
+    else:
+        rows = pool_seeds(_per_seed(folder), list(SUITES["strongest"]))[1]
+    return {(r["policy"], float(r["R"]), r["action_mode"]): r for r in rows if r["attack"] == "strongest"}
 
 
 def _improvements_over_neither(folder: Path) -> dict:
     """(R, mode) -> P(robust has fewer NMAC events than neither) [CI] under each cell's strongest attack,
     pooled over the training seeds (as in the run's report.md)."""
-    rows = []
-    for path in sorted(folder.glob("seed*/eval/episodes.csv")):
-        rows += read_episodes_csv(path, train_seed=int(path.parent.parent.name[4:]))
+    rows = [dict(r, train_seed=seed) for seed, (episodes, _) in _per_seed(folder).items() for r in episodes]
     _, chosen = strongest_rows(rows, list(SUITES["strongest"]))
     return {(float(p["R"]), p["action_mode"]): p for p in improvements(chosen, reference="neither")
             if p["policy"] == "robust"}

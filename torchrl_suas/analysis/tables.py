@@ -22,8 +22,8 @@ from torchrl_suas.analysis.stats import interval_estimates, probability_of_impro
 
 __all__ = ["SUMMARY_METRICS", "TABLE_METRICS", "CI_METRICS", "add_statistics", "ci_table", "combine_seeds",
            "group_by_cell", "group_by_policy_and_r", "improvements", "markdown_table", "read_episodes_csv",
-           "read_results_csv", "results_table", "strongest_rows", "summarise", "wide_table", "write_csv",
-           "write_results_csv"]
+           "pool_seeds", "read_results_csv", "results_table", "strongest_rows", "summarise", "wide_table",
+           "write_csv", "write_results_csv"]
 
 SUMMARY_METRICS = ("nmac_events", "min_separation", "nmac_time", "los_events", "completed_flights", "mean_delay")
 TABLE_METRICS = ("nmac_events", "min_separation", "nmac_time", "completed_flights", "mean_delay")
@@ -114,6 +114,34 @@ def strongest_rows(rows: list[dict], order: list[str]) -> tuple[list[dict], list
                       **means, "mean_delay": sum(delays) / len(delays) if delays else math.nan,
                       "episodes": len(items)})
     return table, chosen
+
+
+def pool_seeds(per_seed: dict[int, tuple[list[dict], list[dict]]], suite: list[str]) -> tuple[list[dict], list[dict], list[dict]]:
+    """Pool the evaluations of several training seeds (``reproduce``'s ``results_all.csv``).
+
+    Args:
+        per_seed: ``{training seed: (episode rows, summary rows)}`` of each seed's sweep (the summary
+            rows carry each seed's ``completed_fraction`` against its own no-control flights).
+        suite: the sweep's attack entries, in order (ties in :func:`strongest_rows` go to the first).
+
+    Returns ``(strongest.csv rows, cells, episode rows)``: ``cells`` summarises every (policy, R,
+    action mode, attack) over all seeds' episodes, plus ``attack="strongest"`` with several
+    attacks, with bootstrap CIs (:func:`summarise`) and ``completed_fraction`` the mean of the seeds'
+    fractions; the episode rows include the strongest attack's relabelled ones.
+    """
+    rows, fractions = [], {}
+    for seed, (episodes, summary) in per_seed.items():
+        rows += [dict(r, train_seed=seed) for r in episodes]
+        for s in summary:
+            key = (s["policy"], float(s["R"]), s["action_mode"], s["attack"])
+            fractions.setdefault(key, []).append(float(s.get("completed_fraction", math.nan)))
+    table, chosen = strongest_rows(rows, suite)
+    pooled = rows + (chosen if len(suite) > 1 else [])
+    cells = summarise(pooled, ci=True)
+    for s in cells:
+        found = fractions.get((s["policy"], float(s["R"]), s["action_mode"], s["attack"]), [])
+        s["completed_fraction"] = sum(found) / len(found) if found else math.nan
+    return table, cells, pooled
 
 
 def improvements(rows: list[dict], reference: str = "nominal", reps: int = 1000) -> list[dict]:

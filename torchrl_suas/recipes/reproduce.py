@@ -20,11 +20,10 @@ and the stages are :mod:`torchrl_suas.experiments.reproduction`; the report is
 from __future__ import annotations
 
 import dataclasses
-import math
 import sys
 from pathlib import Path
 
-from torchrl_suas.analysis.tables import read_episodes_csv, strongest_rows, summarise, write_csv
+from torchrl_suas.analysis.tables import pool_seeds, read_episodes_csv, write_csv
 from torchrl_suas.evaluation.suite import SUITES
 from torchrl_suas.experiments import report
 from torchrl_suas.experiments.reproduction import PRESETS, ReproduceConfig, run_seeds, shipped_policies, stage_plan
@@ -50,21 +49,14 @@ def _reproduce(cfg: ReproduceConfig, root: Path) -> dict:
     seeds = [int(s) for s in cfg.resolved("seeds")]
     given = {seed: shipped_policies(cfg, seed) if cfg.pretrained else {} for seed in seeds}
     progress = PipelineProgress(stage_plan(cfg, seeds, given[seeds[0]]), enabled=cfg.progress, desc="reproduce")
-    stages, rows, fractions, first = [], [], {}, None
+    stages, per_seed, first = [], {}, None
     for seed, (records, checkpoints) in run_seeds(cfg, root, seeds, given, progress=progress).items():
         first = first or checkpoints
         stages += records
-        rows += read_episodes_csv(records[-1]["result"]["episodes_csv"], train_seed=seed)
-        for s in records[-1]["result"]["summary"]:
-            fractions.setdefault((s["policy"], s["R"], s["action_mode"], s["attack"]), []).append(
-                s.get("completed_fraction", math.nan))
+        per_seed[seed] = (read_episodes_csv(records[-1]["result"]["episodes_csv"]), records[-1]["result"]["summary"])
     progress.close()
     suite = list(SUITES[cfg.suite])  # the entries SUITE_PROTOCOLS[cfg.suite] resolves to
-    table, chosen = strongest_rows(rows, suite)
-    cells = summarise(rows + (chosen if len(suite) > 1 else []), ci=True)
-    for s in cells:  # mean over the training seeds of each seed's fraction of its own no-control flights
-        seed_fractions = fractions.get((s["policy"], s["R"], s["action_mode"], s["attack"]), [])
-        s["completed_fraction"] = sum(seed_fractions) / len(seed_fractions) if seed_fractions else math.nan
+    table, cells, pooled = pool_seeds(per_seed, suite)
     write_csv(root / "results_all.csv", cells)
     write_csv(root / "strongest.csv", table)
     summary = [s for s in cells if (s["action_mode"], s["attack"]) == ("greedy", suite[0])]  # the paper's protocol
@@ -82,7 +74,7 @@ def _reproduce(cfg: ReproduceConfig, root: Path) -> dict:
     }
     command = "torchrl-suas " + " ".join(["reproduce", *sys.argv[2:]]) if len(sys.argv) > 1 else "reproduce (API)"
     shipped = [Path(checkpoint).stem for per_seed in given.values() for checkpoint in per_seed.values()]
-    robustness = report.robustness_section(cells, rows + (chosen if len(suite) > 1 else []), suite, seeds)
+    robustness = report.robustness_section(cells, pooled, suite, seeds)
     path = report.write_report(root, summary, stages, to_yaml(cfg), command, figures, shipped=shipped,
                                robustness=robustness)
     print(report.results_table(summary))
