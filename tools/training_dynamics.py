@@ -12,7 +12,9 @@ For every run folder (``train`` or ``robust`` recipe) it
     python tools/training_dynamics.py --out docs/figures/dynamics-nominal \\
         --runs baseline=/work/runs/dyn/baseline ent0.01=/work/runs/dyn/ent0.01 --episodes 8
 
-Evaluations are cached in ``<out>/eval-<label>`` (delete it to recompute).
+Evaluations are cached in ``<out>/eval-<label>`` (delete it to recompute). With ``--logged KEY ...``
+nothing is evaluated: it prints, per run, the mean of the last 5 logged values of each key (e.g.
+``loss/kl_inv grad/loss_inv/policy_head``) and writes them to ``<out>/logged.md``.
 """
 
 from __future__ import annotations
@@ -182,6 +184,17 @@ def plot(rows: list[dict], path: Path, r: float) -> Path:
     return path
 
 
+def logged_table(runs: list[tuple[str, Path]], keys: list[str]) -> str:
+    """Markdown: per run, the mean of the last 5 logged values of every key (``n/a`` if not logged)."""
+    lines = ["| run | iterations | " + " | ".join(keys) + " |", "|---|---|" + "---|" * len(keys)]
+    for label, folder in runs:
+        scalars = read_scalars(folder)
+        last = scalars["train/iteration"][-1]
+        lines.append(f"| {label} | {int(last[1])} | "
+                     + " | ".join(_fmt(_at(scalars[k], last[0]), 4) if k in scalars else "n/a" for k in keys) + " |")
+    return "\n".join(lines) + "\n\n(mean of the last 5 logged iterations)\n"
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--runs", nargs="+", required=True, help="label=run_folder ...")
@@ -192,6 +205,7 @@ def main(argv=None) -> int:
     parser.add_argument("--teacher", default="nominal")
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--logged", nargs="+", default=[], help="only tabulate these logged keys (no evaluation)")
     args = parser.parse_args(argv)
     runs = []
     for item in args.runs:
@@ -201,6 +215,11 @@ def main(argv=None) -> int:
             return 2
         runs.append((label, Path(folder)))
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.logged:
+        table = logged_table(runs, args.logged)
+        (args.out / "logged.md").write_text(table)
+        print(table)
+        return 0
     rows = []
     for label, folder in runs:
         try:
