@@ -54,8 +54,8 @@ class MaskedAttentionPooling(nn.Module):
     Shapes: ``query [M, E]``, ``keys [M, m, E]``, ``mask [M, m]`` (True = real) -> ``[M, E]``.
     With ``index=(i, j)`` (``mask.nonzero(as_tuple=True)``), ``keys`` holds the real rows only,
     packed ``[P, E]`` (row ``p`` is intruder ``j[p]`` of aircraft ``i[p]``): the key/value projection
-    then runs on those ``P`` rows, and absent rows get zero keys and values, which their zero weight
-    ignores, so both layouts give the same output.
+    then runs on those ``P`` rows only; absent slots get a ``-inf`` logit and add nothing to the pooled
+    value in both layouts, so both give the same output.
     """
 
     def __init__(self, embed_dim: int, num_heads: int) -> None:
@@ -76,7 +76,8 @@ class MaskedAttentionPooling(nn.Module):
         E = query.shape[-1]
         h, d = self.num_heads, self.head_dim
         if index is None:  # every (aircraft, slot) row; the absent ones are masked out of the softmax
-            index = (torch.arange(M, device=mask.device).repeat_interleave(m), torch.arange(m, device=mask.device).repeat(M))
+            rows, slots = torch.arange(M, device=mask.device), torch.arange(m, device=mask.device)
+            index = (rows.repeat_interleave(m), slots.repeat(M))
             keys = keys.reshape(M * m, E)
         i, j = index
         q = self.q_proj(query).view(M, h, d)
