@@ -3,8 +3,9 @@
     python tools/headline.py <reproduce run folder> [--label tuned]
 
 reads ``results_all.csv`` (per policy, R, action mode and attack: means and IQMs with 95% stratified
-bootstrap CIs over training seeds and episodes) and each seed's ``seed<k>/eval/episodes.csv``, and
-prints (1) NMAC events per episode, delay and completed flights per (policy, R) and (2) issue 13's
+bootstrap CIs over training seeds and episodes; for a run that has not finished every seed, the
+finished seeds pooled here with :func:`~torchrl_suas.analysis.tables.pool_seeds`) and each seed's
+``seed<k>/eval/episodes.csv``, and prints (1) NMAC events per episode, delay and completed flights per (policy, R) and (2) issue 13's
 targets for ``robust`` with the measured values.
 """
 
