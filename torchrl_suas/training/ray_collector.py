@@ -118,9 +118,6 @@ class RayCollectorBatches:
     def reset(self) -> None:
         self.collector.map_fn("reset")
 
-    def __repr__(self) -> str:  # Ray prefixes the actor's log lines with it: one line
-        return f"{type(self).__name__}(worker {self.worker_idx})"
-
     def set_spoof(self, corruption_prob: float, seed: int | None = None) -> None:
         """R on every actor's transform; actor ``k``'s draws reseeded with ``seed + k``."""
         n = self.collector.num_collectors
