@@ -52,8 +52,8 @@ def _spec(cfg) -> dict:
     return {k: v for k, v in to_dict(cfg).items() if k not in _VOLATILE}
 
 
-def training_overrides(recipe: str, folder: Path, settings: dict[str, Any], common: dict[str, Any]) -> list[str]:
-    """The overrides of recipe ``recipe`` (``train`` or ``robust``) for a training stage in ``folder``."""
+def training_overrides(folder: Path, settings: dict[str, Any], common: dict[str, Any]) -> list[str]:
+    """The overrides of a training stage (recipe ``train`` or ``robust``) in ``folder``."""
     return _overrides({**settings, **common}) + [f"run_dir={folder}"]
 
 
@@ -87,7 +87,7 @@ def training_stage(name: str, recipe: str, folder: Path, settings: dict[str, Any
     """Train (or resume, or skip) one policy with recipe ``train`` or ``robust`` in ``folder``."""
     schema, _ = PHASES[recipe]
     folder = Path(folder)
-    overrides = training_overrides(recipe, folder, settings, common)
+    overrides = training_overrides(folder, settings, common)
     cfg = parse_config(schema, overrides)
 
     def verify(record: dict) -> str | None:

@@ -116,7 +116,7 @@ def run_seeds_on_ray(cfg, root: Path, seeds: list[int], given: dict[int, dict[st
             teacher_task: tuple = ()
             if "nominal" not in checkpoints[seed]:
                 task = TrainingTask(seed, "nominal", "train", folder / "nominal",
-                                    training_overrides("train", folder / "nominal", {}, common))
+                                    training_overrides(folder / "nominal", {}, common))
                 tasks[seed].append(task)
                 task.record = _check(task, progress)
                 if task.record is None:
@@ -125,7 +125,7 @@ def run_seeds_on_ray(cfg, root: Path, seeds: list[int], given: dict[int, dict[st
                 checkpoints[seed]["nominal"] = task.checkpoint
             for name, settings in phase2_jobs(cfg, checkpoints[seed]).items():
                 task = TrainingTask(seed, name, "robust", folder / name,
-                                    training_overrides("robust", folder / name, settings, common))
+                                    training_overrides(folder / name, settings, common))
                 tasks[seed].append(task)
                 if not teacher_task:  # the teacher exists: the stage can be checked now
                     task.record = _check(task, progress)
