@@ -10,9 +10,11 @@ Needs BlueSky (the ``[bluesky]`` extra: ``pip install -c constraints.txt -e ".[b
 - BlueSky: headless (``bs.init(mode="sim", detached=True)``), ``DT 1``, ``ASAS ON`` (state-based
   conflict detection, ``ZONER`` = our 500 m detection radius, no resolution), OpenAP rotorcraft
   ``AMZN``. Its airspace is the warm state of one of our airspaces holding the rounded mean number
-  of active aircraft of our warm batch (about 20): each aircraft ``CRE``ated at its position, heading
-  and speed with its remaining waypoints as its flight plan. After 10 untimed steps, ``--steps``
-  ``bs.sim.step()`` calls are timed; aircraft-steps count the aircraft in the air at each step.
+  of active aircraft of our warm batch (about 20), set up by ``BlueSkyAirspaceEnv`` (its settings at
+  ``reset``, and ``place_aircraft`` ``CRE``ates each aircraft at its position, heading and speed with
+  its remaining waypoints as its flight plan). After 10 untimed steps, ``--bluesky-steps``
+  ``bs.sim.step()`` calls are timed (BlueSky alone, not our wrapper); aircraft-steps count the
+  aircraft in the air at each step.
 
 The last line is ``ratio=<ours/bluesky>`` (issue 17's target: >= 50).
 """
@@ -20,9 +22,7 @@ The last line is ``ratio=<ours/bluesky>`` (issue 17's target: >= 50).
 from __future__ import annotations
 
 import argparse
-import contextlib
 import importlib.util
-import io
 import sys
 import time
 
@@ -47,34 +47,22 @@ def ours(batch: int, warmup: int, steps: int, seed: int = 0):
 def bluesky(env: AirspaceEnv, n_aircraft: int, steps: int):
     """``(aircraft-steps/s, aircraft, airspace index)``: BlueSky flying the warm airspace of ``env``
     that holds ``n_aircraft`` aircraft (the closest count if none does)."""
-    from torchrl_suas.envs.bluesky import AIRCRAFT_TYPE, FT, KT, NM, ZONE_DH_FT, compass_heading, tas_to_cas
-    from torchrl_suas.envs.bluesky_env import start_bluesky
+    from bluesky.traffic.asas import ConflictDetection  # bs.traf.cd is a proxy of the selected method
+
+    from torchrl_suas.envs.bluesky_env import BlueSkyAirspaceEnv
 
     counts = env.active.sum(1)
     b = int((counts - n_aircraft).abs().argmin())
-    bs = start_bluesky()  # its working folder: envs.bluesky_env.default_workdir()
-    cfg = env.config
-    with contextlib.redirect_stdout(io.StringIO()):  # its navdata reload messages
-        bs.sim.reset()
-    for cmd in ["DT 1", "ASAS ON", "RESO OFF", f"ZONER {cfg.detection_radius / NM:.9f}", f"ZONEDH {ZONE_DH_FT:g}"]:
-        bs.stack.stack(cmd)
-    to_ll = lambda xy: cfg.network.to_latlon(torch.as_tensor(xy, dtype=torch.float64)).tolist()  # noqa: E731
+    theirs = BlueSkyAirspaceEnv(env.config)  # its settings: DT 1, ASAS ON, RESO OFF, ZONER, ZONEDH
+    theirs.reset()
     for s in env.active[b].nonzero().flatten().tolist():
-        lat, lon = to_ll(env.pos[b, s].tolist())
-        acid = f"UAS{int(env.flight_id[b, s]):04d}"
-        cas = tas_to_cas(float(env.speed[b, s]), cfg.altitude_ft * FT) / KT
-        bs.stack.stack(f"CRE {acid} {AIRCRAFT_TYPE} {lat:.9f} {lon:.9f} {compass_heading(float(env.psi[b, s])):.6f} "
-                       f"{cfg.altitude_ft:g} {cas:.6f}")
-        for wp in cfg.network.routes[int(env.route[b, s])].waypoints[int(env.leg[b, s]):]:
-            wlat, wlon = to_ll(wp)
-            bs.stack.stack(f"ADDWPT {acid} {wlat:.9f} {wlon:.9f}")
-    bs.sim.op()
+        theirs.place_aircraft(0, s, int(env.route[b, s]), int(env.leg[b, s]), env.pos[b, s].tolist(),
+                              float(env.psi[b, s]), float(env.speed[b, s]))
+    bs = theirs.bs
     for _ in range(10):
         bs.sim.step()
-    from bluesky.traffic.asas import ConflictDetection  # bs.traf.cd is a proxy of the selected method
-
     assert bs.sim.simdt == 1.0 and ConflictDetection.selected() is not ConflictDetection, "DT 1 / ASAS ON not in effect"
-    assert abs(bs.traf.cd.rpz_def - cfg.detection_radius) < 0.01 and bs.traf.ntraf == int(counts[b])
+    assert abs(bs.traf.cd.rpz_def - env.config.detection_radius) < 0.01 and bs.traf.ntraf == int(counts[b])
     flown = 0
     start = time.perf_counter()
     for _ in range(steps):

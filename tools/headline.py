@@ -2,11 +2,11 @@
 
     python tools/headline.py <reproduce run folder> [--label tuned]
 
-reads ``results_all.csv`` (per policy, R, action mode and attack: means and IQMs with 95% stratified
-bootstrap CIs over training seeds and episodes; for a run that has not finished every seed, the
-finished seeds pooled here with :func:`~torchrl_suas.analysis.tables.pool_seeds`) and each seed's
-``seed<k>/eval/episodes.csv``, and prints (1) NMAC events per episode, delay and completed flights per (policy, R) and (2) issue 13's
-targets for ``robust`` with the measured values.
+reads each finished seed's ``seed<k>/eval/{episodes,summary}.csv``, pools them with
+:func:`~torchrl_suas.analysis.tables.pool_seeds` (what the run writes to ``results_all.csv``: means
+and IQMs with 95% stratified bootstrap CIs over training seeds and episodes, so a partial run works
+too), and prints (1) NMAC events per episode, delay and completed flights per (policy, R) under the
+strongest attack and (2) issue 13's targets for ``robust`` with the measured values.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import argparse
 import csv
 from pathlib import Path
 
-from torchrl_suas.analysis.tables import improvements, pool_seeds, read_episodes_csv, strongest_rows
+from torchrl_suas.analysis.tables import improvements, pool_seeds, read_episodes_csv
 from torchrl_suas.evaluation.suite import SUITES
 
 
@@ -34,23 +34,15 @@ def _per_seed(folder: Path) -> dict:
     return out
 
 
-def _cells(folder: Path) -> dict:
-    """(policy, R, mode) -> the strongest attack's pooled cell: from ``results_all.csv``, or, for a run
-    that has not finished every seed, pooled here from the finished seeds' sweeps."""
-    if (folder / "results_all.csv").is_file():
-        rows = list(csv.DictReader(open(folder / "results_all.csv")))
-    else:
-        rows = pool_seeds(_per_seed(folder), list(SUITES["strongest"]))[1]
-    return {(r["policy"], float(r["R"]), r["action_mode"]): r for r in rows if r["attack"] == "strongest"}
-
-
-def _improvements_over_neither(folder: Path) -> dict:
-    """(R, mode) -> P(robust has fewer NMAC events than neither) [CI] under each cell's strongest attack,
-    pooled over the training seeds (as in the run's report.md)."""
-    rows = [dict(r, train_seed=seed) for seed, (episodes, _) in _per_seed(folder).items() for r in episodes]
-    _, chosen = strongest_rows(rows, list(SUITES["strongest"]))
-    return {(float(p["R"]), p["action_mode"]): p for p in improvements(chosen, reference="neither")
-            if p["policy"] == "robust"}
+def _pooled(folder: Path) -> tuple[dict, dict]:
+    """(policy, R, mode) -> the strongest attack's cell pooled over the finished seeds (what the run's
+    ``results_all.csv`` holds once every seed is done: the bootstraps are seeded), and (R, mode) ->
+    P(robust has fewer NMAC events than neither) [CI] under each cell's strongest attack."""
+    _, cells, episodes = pool_seeds(_per_seed(folder), list(SUITES["strongest"]))
+    strongest = [r for r in episodes if r["attack"] == "strongest"]
+    over_neither = {(float(p["R"]), p["action_mode"]): p for p in improvements(strongest, reference="neither")
+                    if p["policy"] == "robust"}
+    return {(r["policy"], float(r["R"]), r["action_mode"]): r for r in cells if r["attack"] == "strongest"}, over_neither
 
 
 def main() -> None:
@@ -58,7 +50,7 @@ def main() -> None:
     parser.add_argument("folder", type=Path)
     parser.add_argument("--label", default="")
     args = parser.parse_args()
-    cells, over_neither = _cells(args.folder), _improvements_over_neither(args.folder)
+    cells, over_neither = _pooled(args.folder)
     rs = sorted({r for (_, r, _) in cells})
     policies = [p for p in ("nominal", "robust", "neither") if any(k[0] == p for k in cells)]
     seeds = sorted({int(c["seeds"]) for c in cells.values()})

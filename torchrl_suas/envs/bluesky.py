@@ -148,6 +148,15 @@ def _wpt_name(label: str) -> str:
     return name or "WPT"
 
 
+def wind_command(latlon: tuple[float, float], wind: tuple[float, float], digits: int = 6) -> str:
+    """BlueSky 1.1.1's ``WIND lat lon dir spd`` (one wind at all altitudes) for the wind vector
+    ``wind = (east, north)`` in m/s: ``dir`` is where the wind blows FROM, in degrees clockwise from
+    north, and ``spd`` is in kt, both with ``digits`` decimals."""
+    we, wn = wind
+    wdir = math.degrees(math.atan2(-we, -wn)) % 360.0
+    return f"WIND {latlon[0]:.8f} {latlon[1]:.8f} {wdir:.{digits}f} {math.hypot(we, wn) / KT:.{digits}f}"
+
+
 def scenario_lines(config: ScenarioConfig, schedule: Schedule) -> list[str]:
     """The ``.scn`` lines of ``schedule`` (comments first, then time-stamped stack commands)."""
     alt_m = config.altitude_ft * FT
@@ -168,12 +177,8 @@ def scenario_lines(config: ScenarioConfig, schedule: Schedule) -> list[str]:
     t0 = _timestamp(0.0)
     cmds = [f"DT {config.dt:g}", "ASAS ON", f"ZONER {config.detection_radius / NM:.6f}", f"ZONEDH {ZONE_DH_FT:g}",
             f"PAN {lat0:.8f} {lon0:.8f}"]
-    we, wn = schedule.wind
-    if math.hypot(we, wn) > 0:
-        # BlueSky 1.1.1: WIND lat lon dir spd (one wind at all altitudes); dir: where the wind blows
-        # FROM, deg clockwise from north; speed in kt
-        wdir = (math.degrees(math.atan2(-we, -wn))) % 360.0
-        cmds.append(f"WIND {lat0:.8f} {lon0:.8f} {wdir:.4f} {math.hypot(we, wn) / KT:.4f}")
+    if math.hypot(*schedule.wind) > 0:
+        cmds.append(wind_command(net.anchor_latlon, schedule.wind, digits=4))
     for label, (x, y) in net.waypoint_positions().items():
         lat, lon = _latlon(config, x, y)
         cmds.append(f"DEFWPT {_wpt_name(label)} {lat:.8f} {lon:.8f}")

@@ -45,7 +45,8 @@ import numpy as np
 import torch
 
 from torchrl_suas.envs.airspace import AirspaceEnv
-from torchrl_suas.envs.bluesky import AIRCRAFT_TYPE, FT, KT, NM, ZONE_DH_FT, compass_heading, init_bluesky, tas_to_cas
+from torchrl_suas.envs.bluesky import (AIRCRAFT_TYPE, FT, KT, NM, ZONE_DH_FT, compass_heading, init_bluesky, tas_to_cas,
+                                    wind_command)
 from torchrl_suas.envs.config import ScenarioConfig
 from torchrl_suas.envs.routes import EARTH_RADIUS_M, RouteNetwork
 
@@ -181,13 +182,9 @@ class BlueSkyAirspaceEnv(AirspaceEnv):
             cmds += ["ASAS ON", "RESO OFF", f"ZONER {cfg.detection_radius / NM:.9f}", f"ZONEDH {ZONE_DH_FT:g}"]
         else:
             cmds += ["ASAS OFF"]
-        we, wn = (float(w) for w in self.wind[0])
-        if math.hypot(we, wn) > 0:
-            lat0, lon0 = cfg.network.anchor_latlon
-            # BlueSky 1.1.1: WIND lat lon dir spd (one wind at all altitudes), the direction the wind
-            # blows FROM in deg clockwise from north, the speed in kt
-            cmds.append(f"WIND {lat0:.8f} {lon0:.8f} {math.degrees(math.atan2(-we, -wn)) % 360.0:.6f} "
-                        f"{math.hypot(we, wn) / KT:.6f}")
+        wind = tuple(float(w) for w in self.wind[0])
+        if math.hypot(*wind) > 0:
+            cmds.append(wind_command(cfg.network.anchor_latlon, wind))
         return cmds
 
     # ------------------------------------------------------------------ AirspaceEnv hooks
