@@ -6,7 +6,8 @@ reads each finished seed's ``seed<k>/eval/{episodes,summary}.csv``, pools them w
 :func:`~torchrl_suas.analysis.tables.pool_seeds` (what the run writes to ``results_all.csv``: means
 and IQMs with 95% stratified bootstrap CIs over training seeds and episodes, so a partial run works
 too), and prints (1) NMAC events per episode, delay and completed flights per (policy, R) under the
-strongest attack and (2) issue 13's targets for ``robust`` with the measured values.
+strongest attack and (2) issue 13's targets for ``robust`` (``--robust LABEL``: another evaluated
+policy) with the measured values.
 """
 
 from __future__ import annotations
@@ -34,25 +35,28 @@ def _per_seed(folder: Path) -> dict:
     return out
 
 
-def _pooled(folder: Path) -> tuple[dict, dict]:
+def _pooled(folder: Path) -> tuple[dict, list[dict]]:
     """(policy, R, mode) -> the strongest attack's cell pooled over the finished seeds (what the run's
-    ``results_all.csv`` holds once every seed is done: the bootstraps are seeded), and (R, mode) ->
-    P(robust has fewer NMAC events than neither) [CI] under each cell's strongest attack."""
+    ``results_all.csv`` holds once every seed is done: the bootstraps are seeded), and P(policy has
+    fewer NMAC events than neither) [CI] per (policy, R, mode) under each cell's strongest attack."""
     _, cells, episodes = pool_seeds(_per_seed(folder), list(SUITES["strongest"]))
     strongest = [r for r in episodes if r["attack"] == "strongest"]
-    over_neither = {(float(p["R"]), p["action_mode"]): p for p in improvements(strongest, reference="neither")
-                    if p["policy"] == "robust"}
-    return {(r["policy"], float(r["R"]), r["action_mode"]): r for r in cells if r["attack"] == "strongest"}, over_neither
+    return {(r["policy"], float(r["R"]), r["action_mode"]): r for r in cells if r["attack"] == "strongest"}, \
+        improvements(strongest, reference="neither")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("folder", type=Path)
     parser.add_argument("--label", default="")
+    parser.add_argument("--robust", default="robust", help="the policy label the targets are checked for")
     args = parser.parse_args()
-    cells, over_neither = _pooled(args.folder)
+    cells, improvement = _pooled(args.folder)
+    robust = args.robust
+    over_neither = {(float(p["R"]), p["action_mode"]): p for p in improvement if p["policy"] == robust}
     rs = sorted({r for (_, r, _) in cells})
-    policies = [p for p in ("nominal", "robust", "neither") if any(k[0] == p for k in cells)]
+    named = ("nominal", "robust", "neither")
+    policies = [p for p in named if any(k[0] == p for k in cells)] + sorted({k[0] for k in cells} - set(named))
     seeds = sorted({int(c["seeds"]) for c in cells.values()})
     print(f"{args.label} strongest attack, {seeds[-1]} training seed(s) per cell\n")
     print("| policy | R | greedy NMAC IQM [CI] | greedy mean [CI] | sampled IQM [CI] | sampled mean [CI] "
@@ -73,28 +77,28 @@ def main() -> None:
     print("\n| target (issue 13) | mode | measured | met |\n|---|---|---|---|")
     for mode in ("greedy", "sampled"):
         for r in (0.0, 0.15, 0.35):
-            c = cells.get(("robust", r, mode))
+            c = cells.get((robust, r, mode))
             if c is not None:
                 ok = float(c["nmac_events_iqm"]) <= 0.1 and float(c["nmac_events_iqm_hi"]) <= 0.2
-                print(f"| robust IQM <= 0.1, upper CI <= 0.2 at R = {r:g} | {mode} | {_f(c['nmac_events_iqm'])} "
+                print(f"| {robust} IQM <= 0.1, upper CI <= 0.2 at R = {r:g} | {mode} | {_f(c['nmac_events_iqm'])} "
                       f"[{_f(c['nmac_events_iqm_lo'])}, {_f(c['nmac_events_iqm_hi'])}] | {'yes' if ok else 'no'} |")
-        rob, nom = cells.get(("robust", 0.95, mode)), cells.get(("nominal", 0.95, mode))
+        rob, nom = cells.get((robust, 0.95, mode)), cells.get(("nominal", 0.95, mode))
         if rob is not None and nom is not None:
             ratio = float(rob["nmac_events_iqm"]) / max(float(nom["nmac_events_iqm"]), 1e-9)
-            print(f"| robust IQM <= 1/3 of nominal's at R = 0.95 | {mode} | {ratio:.2f} "
+            print(f"| {robust} IQM <= 1/3 of nominal's at R = 0.95 | {mode} | {ratio:.2f} "
                   f"({_f(rob['nmac_events_iqm'])} / {_f(nom['nmac_events_iqm'])}) | {'yes' if ratio <= 1 / 3 else 'no'} |")
         for r in [r for r in rs if r >= 0.5]:
             imp = over_neither.get((r, mode))
             if imp is not None:
-                print(f"| P(robust < neither) >= 0.75 at R = {r:g} | {mode} | {imp['p']:.2f} "
+                print(f"| P({robust} < neither) >= 0.75 at R = {r:g} | {mode} | {imp['p']:.2f} "
                       f"[{imp['p_lo']:.2f}, {imp['p_hi']:.2f}] | {'yes' if imp['p'] >= 0.75 else 'no'} |")
-        c = cells.get(("robust", 0.0, mode))
+        c = cells.get((robust, 0.0, mode))
         if c is not None:
             ok = float(c["mean_delay_mean"]) <= 60 and float(c["completed_fraction"]) >= 0.9
             print(f"| delay <= 60 s and completed >= 0.90 of no control at R = 0 | {mode} | "
                   f"{_f(c['mean_delay_mean'], 0)} s, {_f(c['completed_fraction'])} | {'yes' if ok else 'no'} |")
     for r in rs:
-        g, s = cells.get(("robust", r, "greedy")), cells.get(("robust", r, "sampled"))
+        g, s = cells.get((robust, r, "greedy")), cells.get((robust, r, "sampled"))
         if g is not None and s is not None:
             overlap = float(g["nmac_events_ci_lo"]) <= float(s["nmac_events_mean"]) <= float(g["nmac_events_ci_hi"]) \
                 and float(s["nmac_events_ci_lo"]) <= float(g["nmac_events_mean"]) <= float(s["nmac_events_ci_hi"])
