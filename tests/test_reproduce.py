@@ -174,6 +174,7 @@ def test_reproduce_strongest_suite_across_shipped_seeds(tmp_path):
     report = (tmp_path / "report.md").read_text()
     assert "Robustness across training seeds [0, 1]" in report
     assert "P(robust has fewer NMAC events than the reference)" in report and "| strongest | sampled |" in report
+    assert "| robust | 1 | `robust_seed1` |" in report  # the entropy of each evaluated checkpoint
     with pytest.raises(Exception, match="suite"):
         parse_config(ReproduceConfig, ["suite=banana"])
 

@@ -20,6 +20,7 @@ from torchrl_suas.envs import AirspaceEnv
 from torchrl_suas.io.checkpoint import load_checkpoint, save_checkpoint
 from torchrl_suas.models.loading import MODEL_STATE_KEY, load_actor_critic
 from torchrl_suas.pretrained import PRETRAINED_DIR, REFERENCE_BATCH, greedy_actions, no_control_batch
+from torchrl_suas.io.logs import training_log_summary
 
 
 def make_reference_batch(path: Path = REFERENCE_BATCH, seed: int = 0, steps: int = 400) -> dict:
@@ -27,17 +28,6 @@ def make_reference_batch(path: Path = REFERENCE_BATCH, seed: int = 0, steps: int
     batch = no_control_batch(seed=seed, steps=steps)
     torch.save(batch, path)
     return batch
-
-
-def training_log_summary(run_dir: Path, last: int = 5) -> dict[str, float]:
-    """Mean of the last ``last`` logged values of every scalar in a run's CSV logs (``logs/**.csv``)."""
-    out = {}
-    for path in sorted(Path(run_dir).glob("logs/**/scalars/**/*.csv")):
-        rows = [line.split(",") for line in path.read_text().splitlines() if line.strip()]
-        values = [float(r[1]) for r in rows[-last:] if len(r) > 1]
-        if values:
-            out[f"{path.parent.name}/{path.stem}"] = sum(values) / len(values)
-    return out
 
 
 def export_policy(checkpoint: str | Path, name: str, command: str, extra: dict | None = None) -> Path:

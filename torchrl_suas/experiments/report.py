@@ -33,7 +33,7 @@ from torchrl_suas.analysis.tables import (
 from torchrl_suas.envs import AirspaceEnv
 from torchrl_suas.evaluation.rollout import rollout
 from torchrl_suas.models.loading import load_actor_critic
-from torchrl_suas.pretrained import info, shipped_path
+from torchrl_suas.pretrained import PRETRAINED_DIR, info, training_log
 from torchrl_suas.transforms import airspace_spoof_transform
 
 __all__ = ["PAPER_CLAIMS", "ci_table", "claims_section", "combine_seeds", "figure_1", "figure_3", "figure_4",
@@ -70,20 +70,25 @@ def _efficiency_cell(s: dict) -> str:
             f"{s.get('completed_fraction', float('nan')):.2f}")
 
 
-def _entropy_table(names) -> str:
-    lines = ["| policy | final entropy [nats] (ln 3 = 1.099) |", "|---|---|"]
-    for name in names:
-        if shipped_path(name) is not None:
-            entropy = info(name).get("training_log_summary", {}).get("loss/entropy", float("nan"))
-            lines.append(f"| {name} | {entropy:.3f} |")
+def _entropy_table(checkpoints: dict[int, dict[str, str]], order: list[str]) -> str:
+    """Final training entropy (``loss/entropy``, mean of the last 5 iterations) of every evaluated
+    checkpoint: ``checkpoints`` maps training seed -> policy -> checkpoint (shipped or a run's)."""
+    lines = ["| policy | training seed | checkpoint | final entropy [nats] (ln 3 = 1.099) |", "|---|---|---|---|"]
+    for seed, found in checkpoints.items():
+        for policy in [p for p in order if p in found]:
+            entropy = training_log(found[policy]).get("loss/entropy", float("nan"))
+            shown = Path(found[policy]).stem if Path(found[policy]).parent == PRETRAINED_DIR else found[policy]
+            lines.append(f"| {policy} | {seed} | `{shown}` | {entropy:.3f} |")
     return "\n".join(lines)
 
 
-def robustness_section(cells: list[dict], rows: list[dict], suite: list[str], seeds: list[int],
-                       reps: int = 2000) -> str:
+def robustness_section(cells: list[dict], rows: list[dict], suite: list[str],
+                       checkpoints: dict[int, dict[str, str]], reps: int = 2000) -> str:
     """The cross-seed robustness answer: NMAC IQM with 95% CIs under the paper's protocol and the
     strongest attack, greedy and sampled; efficiency next to it; P(improvement) of ``robust``
-    against ``nominal`` and ``neither``; how often greedy and sampled disagree; final entropies."""
+    against ``nominal`` and ``neither``; how often greedy and sampled disagree; the final training
+    entropy of every evaluated checkpoint (``checkpoints``: training seed -> policy -> checkpoint)."""
+    seeds = list(checkpoints)
     attacks = [suite[0]] + (["strongest"] if len(suite) > 1 else [])
     modes = list(dict.fromkeys(s["action_mode"] for s in cells))
     order = [p for p in ("nominal", "robust", "inv_only", "anchor_only", "neither") if any(s["policy"] == p for s in cells)]
@@ -126,8 +131,7 @@ def robustness_section(cells: list[dict], rows: list[dict], suite: list[str], se
         out += ["### Greedy against sampled\n",
                 f"Mean NMAC CIs that do not overlap: {len(disagree)} of {total} (policy, R, attack) cells"
                 + (": " + "; ".join(disagree) if disagree else "") + ".\n"]
-    names = [p if seed == 0 else f"{p}_seed{seed}" for seed in seeds for p in order]
-    out += ["### Final training entropy of the shipped policies\n", _entropy_table(names), ""]
+    out += ["### Final training entropy of the evaluated policies\n", _entropy_table(checkpoints, order), ""]
     return "\n".join(out) + "\n"
 
 

@@ -1,4 +1,5 @@
-"""Files the library reads and writes: atomic, ``weights_only`` checkpoints (:mod:`.checkpoint`)."""
+"""Files the library reads and writes: atomic, ``weights_only`` checkpoints (:mod:`.checkpoint`) and a
+run folder's CSV logs (:mod:`.logs`)."""
 
 from torchrl_suas.io.checkpoint import (
     CHECKPOINT_FORMAT,
@@ -12,6 +13,7 @@ from torchrl_suas.io.checkpoint import (
     save_checkpoint,
     set_rng_state,
 )
+from torchrl_suas.io.logs import training_log_summary
 
 __all__ = [
     "CHECKPOINT_FORMAT",
@@ -24,4 +26,5 @@ __all__ = [
     "resolve_checkpoint",
     "save_checkpoint",
     "set_rng_state",
+    "training_log_summary",
 ]

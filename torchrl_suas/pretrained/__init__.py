@@ -32,9 +32,10 @@ from torchrl_suas.envs.keys import ACTION_KEY, AGENTS, INTRUDER_MASK_KEY, MASK_K
 from torchrl_suas.io.checkpoint import resolve_checkpoint
 from torchrl_suas.models.actor_critic import SUASActorCritic
 from torchrl_suas.models.loading import load_actor_critic
+from torchrl_suas.io.logs import training_log_summary
 
 __all__ = ["PRETRAINED_DIR", "REFERENCE_BATCH", "REFERENCE_KEYS", "available", "shipped_path", "policy_path",
-           "info", "load", "greedy_actions", "no_control_batch", "reference_rows"]
+           "info", "training_log", "load", "greedy_actions", "no_control_batch", "reference_rows"]
 
 PRETRAINED_DIR = Path(__file__).resolve().parent
 REFERENCE_BATCH = PRETRAINED_DIR / "reference_batch.pt"
@@ -63,6 +64,16 @@ def policy_path(spec: str | Path) -> Path | None:
 def info(name: str) -> dict:
     """The record (``<name>.json``) of shipped policy ``name``."""
     return json.loads((PRETRAINED_DIR / f"{name}.json").read_text())
+
+
+def training_log(checkpoint: str | Path) -> dict[str, float]:
+    """The end-of-training log summary (:func:`~torchrl_suas.training.diagnostics.training_log_summary`)
+    of the run that made ``checkpoint``: from ``<name>.json`` for a shipped policy, else from the CSV
+    logs of its run folder (``<run>/checkpoints/<file>.pt``); empty if neither has one."""
+    path = Path(checkpoint).resolve()
+    if path.parent == PRETRAINED_DIR.resolve() and (PRETRAINED_DIR / f"{path.stem}.json").is_file():
+        return info(path.stem).get("training_log_summary", {})
+    return training_log_summary(path.parent.parent)
 
 
 def load(name: str, env=None, device=None) -> SUASActorCritic:

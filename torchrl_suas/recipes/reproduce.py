@@ -49,9 +49,9 @@ def _reproduce(cfg: ReproduceConfig, root: Path) -> dict:
     seeds = [int(s) for s in cfg.resolved("seeds")]
     given = {seed: shipped_policies(cfg, seed) if cfg.pretrained else {} for seed in seeds}
     progress = PipelineProgress(stage_plan(cfg, seeds, given[seeds[0]]), enabled=cfg.progress, desc="reproduce")
-    stages, per_seed, first = [], {}, None
+    stages, per_seed, evaluated = [], {}, {}
     for seed, (records, checkpoints) in run_seeds(cfg, root, seeds, given, progress=progress).items():
-        first = first or checkpoints
+        evaluated[seed] = checkpoints
         stages += records
         per_seed[seed] = (read_episodes_csv(records[-1]["result"]["episodes_csv"]), records[-1]["result"]["summary"])
     progress.close()
@@ -64,7 +64,7 @@ def _reproduce(cfg: ReproduceConfig, root: Path) -> dict:
     (root / "results.md").write_text(report.results_table(summary) + "\n")
     fig_dir = root / "figures"
     fig_dir.mkdir(exist_ok=True)
-    nominal_ckpt, robust_ckpt = first["nominal"], first["robust"]
+    nominal_ckpt, robust_ckpt = evaluated[seeds[0]]["nominal"], evaluated[seeds[0]]["robust"]
     scenario = make_scenario(dataclasses.replace(cfg, env={**PRESETS[cfg.preset]["eval_env"], **cfg.env}))
     figures = {
         "Fig. 1 airspace": report.figure_1(fig_dir / "fig1_airspace.png", scenario),
@@ -74,7 +74,7 @@ def _reproduce(cfg: ReproduceConfig, root: Path) -> dict:
     }
     command = "torchrl-suas " + " ".join(["reproduce", *sys.argv[2:]]) if len(sys.argv) > 1 else "reproduce (API)"
     shipped = [Path(checkpoint).stem for per_seed in given.values() for checkpoint in per_seed.values()]
-    robustness = report.robustness_section(cells, pooled, suite, seeds)
+    robustness = report.robustness_section(cells, pooled, suite, evaluated)
     path = report.write_report(root, summary, stages, to_yaml(cfg), command, figures, shipped=shipped,
                                robustness=robustness)
     print(report.results_table(summary))
