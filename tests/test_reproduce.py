@@ -175,6 +175,7 @@ def test_reproduce_strongest_suite_across_shipped_seeds(tmp_path):
     assert "Robustness across training seeds [0, 1]" in report
     assert "P(robust has fewer NMAC events than the reference)" in report and "| strongest | sampled |" in report
     assert "| robust | 1 | `robust_seed1` |" in report  # the entropy of each evaluated checkpoint
+    assert (tmp_path / "figures" / "fig_strongest.png").is_file() and "fig_strongest.png" in report
     with pytest.raises(Exception, match="suite"):
         parse_config(ReproduceConfig, ["suite=banana"])
 

@@ -16,6 +16,7 @@ import argparse
 import csv
 from pathlib import Path
 
+from torchrl_suas.analysis.figures import figure_strongest
 from torchrl_suas.analysis.tables import improvements, pool_seeds, read_episodes_csv
 from torchrl_suas.evaluation.suite import SUITES
 
@@ -50,8 +51,11 @@ def main() -> None:
     parser.add_argument("folder", type=Path)
     parser.add_argument("--label", default="")
     parser.add_argument("--robust", default="robust", help="the policy label the targets are checked for")
+    parser.add_argument("--figure", type=Path, help="also draw safety against R under the strongest attack here")
     args = parser.parse_args()
     cells, improvement = _pooled(args.folder)
+    if args.figure:
+        figure_strongest(list(cells.values()), args.figure, policies=sorted({k[0] for k in cells}))
     robust = args.robust
     over_neither = {(float(p["R"]), p["action_mode"]): p for p in improvement if p["policy"] == robust}
     rs = sorted({r for (_, r, _) in cells})

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["figure_1", "figure_3", "figure_5", "plot_safety_vs_r"]
+__all__ = ["figure_1", "figure_3", "figure_5", "figure_strongest", "plot_safety_vs_r"]
 
 
 def _band(pts: list[dict], metric: str):
@@ -72,3 +72,13 @@ def figure_5(summary: list[dict], path: Path) -> Path:
     names = {"robust": "full", "inv_only": "inv_only", "anchor_only": "anchor_only", "neither": "neither"}
     subset = [dict(s, policy=names[s["policy"]]) for s in summary if s["policy"] in names]
     return plot_safety_vs_r(subset, path, title="Fig. 5: ablation of the invariance and anchor terms")
+
+
+def figure_strongest(cells: list[dict], path: Path, policies=("nominal", "robust", "neither")) -> Path:
+    """Safety against R under the strongest attack of the suite (``attack="strongest"`` cells), one
+    line per policy and action mode, with the 95% CI of the mean pooled over the training seeds."""
+    subset = [dict(s, line=f"{s['policy']} ({s['action_mode']})") for s in cells
+              if s["attack"] == "strongest" and s["policy"] in policies]
+    seeds = max((int(s.get("seeds", 1)) for s in subset), default=0)
+    return plot_safety_vs_r(subset, path, label_key="line",
+                            title=f"Strongest attack, {seeds} training seed(s) pooled")

@@ -9,7 +9,8 @@ outputs exist and match its config hash (:mod:`torchrl_suas.runs.stages`):
    stage 2, not trained again);
 4. ``seed<k>/eval``: the evaluation sweep of all five policies over the R grid, attacked by the
    first-order adversary of the nominal teacher's critic;
-5. figures (Figs. 1, 3, 4, 5), ``results.csv`` / ``results.md`` and ``report.md`` in the run folder.
+5. figures (Figs. 1, 3, 4, 5; with ``suite=strongest`` also the strongest attack across seeds),
+   ``results.csv`` / ``results.md`` and ``report.md`` in the run folder.
 
 Running the same command again after an interruption continues where it stopped: finished stages
 are skipped and an interrupted training resumes from its latest checkpoint. The presets, the schema
@@ -23,6 +24,7 @@ import dataclasses
 import sys
 from pathlib import Path
 
+from torchrl_suas.analysis.figures import figure_strongest
 from torchrl_suas.analysis.tables import pool_seeds, read_episodes_csv, write_csv
 from torchrl_suas.evaluation.suite import SUITES
 from torchrl_suas.experiments import report
@@ -72,6 +74,8 @@ def _reproduce(cfg: ReproduceConfig, root: Path) -> dict:
         "Fig. 4 snapshot": report.figure_4(robust_ckpt, nominal_ckpt, scenario, fig_dir / "fig4_snapshot_R035.png"),
         "Fig. 5 ablation": report.figure_5(summary, fig_dir / "fig5_ablation.png"),
     }
+    if len(suite) > 1:
+        figures["Strongest attack across training seeds"] = figure_strongest(cells, fig_dir / "fig_strongest.png")
     command = "torchrl-suas " + " ".join(["reproduce", *sys.argv[2:]]) if len(sys.argv) > 1 else "reproduce (API)"
     shipped = [Path(checkpoint).stem for per_seed in given.values() for checkpoint in per_seed.values()]
     robustness = report.robustness_section(cells, pooled, suite, evaluated)
