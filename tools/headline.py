@@ -51,12 +51,13 @@ def main() -> None:
     parser.add_argument("folder", type=Path)
     parser.add_argument("--label", default="")
     parser.add_argument("--robust", default="robust", help="the policy label the targets are checked for")
-    parser.add_argument("--figure", type=Path, help="also draw safety against R under the strongest attack here")
+    parser.add_argument("--figure", type=Path,
+                        help="also draw safety against R under the strongest attack (nominal, robust, --robust, neither)")
     args = parser.parse_args()
     cells, improvement = _pooled(args.folder)
-    if args.figure:
-        figure_strongest(list(cells.values()), args.figure, policies=sorted({k[0] for k in cells}))
     robust = args.robust
+    if args.figure:
+        figure_strongest(list(cells.values()), args.figure, policies=("nominal", "robust", robust, "neither"))
     over_neither = {(float(p["R"]), p["action_mode"]): p for p in improvement if p["policy"] == robust}
     rs = sorted({r for (_, r, _) in cells})
     named = ("nominal", "robust", "neither")

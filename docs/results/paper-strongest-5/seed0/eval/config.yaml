@@ -1,0 +1,54 @@
+run_dir: /work/runs/paper-strongest-5/seed0/eval
+overwrite: false
+seed: 0
+device: cpu
+threads: 1
+progress: false
+env: {}
+logger:
+  backend: csv
+  project: torchrl-suas
+  wandb_mode: offline
+policies:
+- /work/runs/code-298ab74/torchrl_suas/pretrained/nominal.pt
+- /work/runs/code-298ab74/torchrl_suas/pretrained/robust.pt
+- /work/runs/code-298ab74/torchrl_suas/pretrained/inv_only.pt
+- /work/runs/code-298ab74/torchrl_suas/pretrained/anchor_only.pt
+- /work/runs/code-298ab74/torchrl_suas/pretrained/neither.pt
+policy: ''
+labels:
+- nominal
+- robust
+- inv_only
+- anchor_only
+- neither
+episodes: 16
+corruption_probs:
+- 0.0
+- 0.15
+- 0.35
+- 0.5
+- 0.95
+attacks:
+- first_order@teacher
+- first_order@policy_critic
+- pgd@policy_critic
+- policy_kl@policy_actor
+attack: first_order
+attack_target: teacher
+teacher: /work/runs/code-298ab74/torchrl_suas/pretrained/nominal.pt
+action_modes:
+- greedy
+- sampled
+greedy: true
+max_batch: 1050
+eval_seed: 20000
+bootstrap_reps: 2000
+plot: true
+workers: 2
+simulator: airspace
+backend: local
+ray:
+  address: ''
+  num_cpus_per_task: 1.0
+  max_retries: 3
