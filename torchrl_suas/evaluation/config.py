@@ -31,7 +31,7 @@ SIMULATORS = ("airspace", "bluesky")
 PAPER_GRID = [round(0.05 * i, 2) for i in range(21)]  # Sec. IV-B: R = 0, 0.05, ..., 1
 #: The grid and episodes per R of ``reproduce suite=strongest`` (the R values the robustness criteria
 #: name): one training seed's five policies under the four attacks of ``attacks=strongest`` and both
-#: action modes, estimated at about 36 min on the 2-core reference machine (``bench/suite_cost.py``).
+#: action modes, measured at 576-702 s on the 2-core reference machine with two workers.
 SUITE_GRID = [0.0, 0.15, 0.35, 0.5, 0.95]
 SUITE_EPISODES = 16
 #: The leading columns of ``episodes.csv`` (every other metric of the env follows).

@@ -57,7 +57,7 @@ EVAL_SEED_STRIDE = 1000
 #: per agent-transition of phase 1 / phase 2, and per simulated second of an evaluation episode.
 #: ``suite_<name>``: the evaluation's cost relative to the paper's protocol (``bench/suite_cost.py``).
 COST_PER_UNIT = {"train": 1 / 3400, "robust": 1 / 2000, "episode_s": 0.28 / 1000, "suite_paper": 1.0,
-                 "suite_strongest": 20.0}
+                 "suite_strongest": 5.5}  # measured: 576-702 s per paper-preset seed (5 policies, 2 workers)
 
 
 @dataclass
