@@ -27,6 +27,8 @@ VARIANTS: dict[str, dict[str, float]] = {
     "anchor_only": {"lambda_inv": 0.0},
     "neither": {"lambda_inv": 0.0, "lambda_anchor": 0.0},
 }
+#: Every policy a reproduction can train, in report order: the teacher, the robust policy, the variants.
+POLICIES = ("nominal", "robust", *(name for name in VARIANTS if name != "full"))
 
 #: Fields that do not change a stage's outputs (excluded from its hash); ``policy`` is an alias that
 #: ``EvalConfig`` resolves into ``policies``, ``workers`` only spreads its policies over processes;

@@ -32,6 +32,7 @@ from torchrl_suas.analysis.tables import (
 )
 from torchrl_suas.envs import AirspaceEnv
 from torchrl_suas.evaluation.rollout import rollout
+from torchrl_suas.experiments.pipeline import POLICIES
 from torchrl_suas.models.loading import load_actor_critic
 from torchrl_suas.pretrained import PRETRAINED_DIR, info, training_log
 from torchrl_suas.transforms import airspace_spoof_transform
@@ -91,7 +92,7 @@ def robustness_section(cells: list[dict], rows: list[dict], suite: list[str],
     seeds = list(checkpoints)
     attacks = [suite[0]] + (["strongest"] if len(suite) > 1 else [])
     modes = list(dict.fromkeys(s["action_mode"] for s in cells))
-    order = [p for p in ("nominal", "robust", "inv_only", "anchor_only", "neither") if any(s["policy"] == p for s in cells)]
+    order = [p for p in POLICIES if any(s["policy"] == p for s in cells)]
     out = [f"## Robustness across training seeds {seeds} (95% stratified bootstrap CIs)\n",
            f"Suite: {', '.join(f'`{a}`' for a in suite)}; `strongest` is, per (policy, training seed, R, action "
            "mode), the entry with the most NMAC events per episode (at R = 0 the first entry). CIs resample training "
@@ -208,7 +209,7 @@ def main(argv=None) -> None:
     parser.add_argument("results", nargs="+", type=Path)
     args = parser.parse_args(argv)
     summary = combine_seeds([read_results_csv(p) for p in args.results])
-    order = [p for p in ("nominal", "robust", "inv_only", "anchor_only", "neither") if any(s["policy"] == p for s in summary)]
+    order = [p for p in POLICIES if any(s["policy"] == p for s in summary)]
     print(f"NMAC events per episode (mean ± std across {len(args.results)} runs)\n")
     print(wide_table(summary, "nmac_events", order or None))
     print("\nMinimum separation [m]\n")

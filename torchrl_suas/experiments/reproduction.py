@@ -27,7 +27,7 @@ from typing import Optional
 
 from torchrl_suas.envs import ScenarioConfig
 from torchrl_suas.evaluation.config import SUITE_EPISODES, SUITE_GRID
-from torchrl_suas.experiments.pipeline import VARIANTS, evaluation_stage, training_stage
+from torchrl_suas.experiments.pipeline import POLICIES, VARIANTS, evaluation_stage, training_stage
 from torchrl_suas.pretrained import available, shipped_path
 from torchrl_suas.runs.compose import load_presets
 from torchrl_suas.runs.config import RayConfig, RecipeConfig, check, check_backend, to_dict
@@ -42,7 +42,6 @@ PRESETS = load_presets()
 #: Defaults of the optional preset keys: the ablation variants trained besides ``robust`` and the
 #: suffix of the preset's shipped policy names (``robust`` + ``_tuned`` + ``_seed<k>`` for k > 0).
 PRESET_DEFAULTS = {"variants": ["inv_only", "anchor_only", "neither"], "shipped": ""}
-POLICIES = ("nominal", "robust", "inv_only", "anchor_only", "neither")
 #: The evaluation protocols of ``suite=``: evaluate overrides of the sweep stage.
 SUITE_PROTOCOLS = {
     "paper": {"attack": "first_order", "attack_target": "teacher"},
