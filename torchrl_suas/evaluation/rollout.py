@@ -5,7 +5,9 @@
 number of steps (default: the scenario's horizon) under one exploration type, inside
 ``torch.random.fork_rng`` seeded with ``seed``: sampled actions draw from torch's global generator,
 so the same seed gives the same flights whatever ran before in the process, and the caller's global
-RNG state is left as it was.
+RNG state is left as it was. The draws are taken for the active aircraft of the whole batch
+(:class:`~torchrl_suas.models.compact.ActiveAgentsPolicy`), so one airspace's sampled actions depend
+on the other airspaces of the batch; the traffic (the env's own generator) does not.
 """
 
 from __future__ import annotations
