@@ -13,11 +13,10 @@ policy) with the measured values.
 from __future__ import annotations
 
 import argparse
-import csv
 from pathlib import Path
 
 from torchrl_suas.analysis.figures import figure_strongest
-from torchrl_suas.analysis.tables import improvements, pool_seeds, read_episodes_csv
+from torchrl_suas.analysis.tables import improvements, pool_seeds, read_episodes_csv, read_results_csv
 from torchrl_suas.evaluation.suite import SUITES
 
 
@@ -29,10 +28,7 @@ def _per_seed(folder: Path) -> dict:
     """``{training seed: (episode rows, summary rows)}`` of every finished ``seed<k>/eval`` sweep."""
     out = {}
     for path in sorted(folder.glob("seed*/eval/episodes.csv")):
-        with open(path.parent / "summary.csv", newline="") as f:
-            summary = [dict(s, R=float(s["R"]), completed_fraction=float(s["completed_fraction"] or "nan"))
-                       for s in csv.DictReader(f)]
-        out[int(path.parent.parent.name[4:])] = (read_episodes_csv(path), summary)
+        out[int(path.parent.parent.name[4:])] = (read_episodes_csv(path), read_results_csv(path.parent / "summary.csv"))
     return out
 
 

@@ -238,6 +238,8 @@ def write_results_csv(summary: list[dict], path: Path) -> None:
 
 
 def read_results_csv(path: Path) -> list[dict]:
-    """A ``results.csv`` / ``summary.csv`` back as summary rows (numbers as floats)."""
+    """A ``results.csv`` / ``summary.csv`` back as summary rows (numbers as floats, an empty cell as
+    nan; ``policy``, ``action_mode`` and ``attack`` as written)."""
+    text = ("policy", "action_mode", "attack")
     with open(path, newline="") as f:
-        return [{k: v if k == "policy" else float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+        return [{k: v if k in text else float(v or "nan") for k, v in row.items()} for row in csv.DictReader(f)]

@@ -34,7 +34,7 @@ from torchrl_suas.envs import AirspaceEnv
 from torchrl_suas.evaluation.rollout import rollout
 from torchrl_suas.experiments.pipeline import POLICIES
 from torchrl_suas.models.loading import load_actor_critic
-from torchrl_suas.pretrained import PRETRAINED_DIR, info, training_log
+from torchrl_suas.pretrained import info, shipped_name, training_log
 from torchrl_suas.transforms import airspace_spoof_transform
 
 __all__ = ["PAPER_CLAIMS", "ci_table", "claims_section", "combine_seeds", "figure_1", "figure_3", "figure_4",
@@ -78,7 +78,7 @@ def _entropy_table(checkpoints: dict[int, dict[str, str]], order: list[str]) -> 
     for seed, found in checkpoints.items():
         for policy in [p for p in order if p in found]:
             entropy = training_log(found[policy]).get("loss/entropy", float("nan"))
-            shown = Path(found[policy]).stem if Path(found[policy]).parent == PRETRAINED_DIR else found[policy]
+            shown = shipped_name(found[policy]) or found[policy]
             lines.append(f"| {policy} | {seed} | `{shown}` | {entropy:.3f} |")
     return "\n".join(lines)
 

@@ -35,7 +35,7 @@ from torchrl_suas.models.loading import load_actor_critic
 from torchrl_suas.io.logs import training_log_summary
 
 __all__ = ["PRETRAINED_DIR", "REFERENCE_BATCH", "REFERENCE_KEYS", "available", "shipped_path", "policy_path",
-           "info", "training_log", "load", "greedy_actions", "no_control_batch", "reference_rows"]
+           "info", "shipped_name", "training_log", "load", "greedy_actions", "no_control_batch", "reference_rows"]
 
 PRETRAINED_DIR = Path(__file__).resolve().parent
 REFERENCE_BATCH = PRETRAINED_DIR / "reference_batch.pt"
@@ -66,14 +66,20 @@ def info(name: str) -> dict:
     return json.loads((PRETRAINED_DIR / f"{name}.json").read_text())
 
 
-def training_log(checkpoint: str | Path) -> dict[str, float]:
-    """The end-of-training log summary (:func:`~torchrl_suas.training.diagnostics.training_log_summary`)
-    of the run that made ``checkpoint``: from ``<name>.json`` for a shipped policy, else from the CSV
-    logs of its run folder (``<run>/checkpoints/<file>.pt``); empty if neither has one."""
+def shipped_name(checkpoint: str | Path) -> str | None:
+    """The shipped policy whose weights file ``checkpoint`` is (it has a ``<name>.json``), else None."""
     path = Path(checkpoint).resolve()
-    if path.parent == PRETRAINED_DIR.resolve() and (PRETRAINED_DIR / f"{path.stem}.json").is_file():
-        return info(path.stem).get("training_log_summary", {})
-    return training_log_summary(path.parent.parent)
+    return path.stem if path.parent == PRETRAINED_DIR and (PRETRAINED_DIR / f"{path.stem}.json").is_file() else None
+
+
+def training_log(checkpoint: str | Path) -> dict[str, float]:
+    """The end-of-training log summary (:func:`~torchrl_suas.io.logs.training_log_summary`) of the run
+    that made ``checkpoint``: from ``<name>.json`` for a shipped policy, else from the CSV logs of its
+    run folder (``<run>/checkpoints/<file>.pt``); empty if neither has one."""
+    name = shipped_name(checkpoint)
+    if name is not None:
+        return info(name).get("training_log_summary", {})
+    return training_log_summary(Path(checkpoint).resolve().parent.parent)
 
 
 def load(name: str, env=None, device=None) -> SUASActorCritic:

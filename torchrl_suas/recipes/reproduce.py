@@ -77,7 +77,7 @@ def _reproduce(cfg: ReproduceConfig, root: Path) -> dict:
     if len(suite) > 1:
         figures["Strongest attack across training seeds"] = figure_strongest(cells, fig_dir / "fig_strongest.png")
     command = "torchrl-suas " + " ".join(["reproduce", *sys.argv[2:]]) if len(sys.argv) > 1 else "reproduce (API)"
-    shipped = [Path(checkpoint).stem for per_seed in given.values() for checkpoint in per_seed.values()]
+    shipped = [Path(checkpoint).stem for found in given.values() for checkpoint in found.values()]
     robustness = report.robustness_section(cells, pooled, suite, evaluated)
     path = report.write_report(root, summary, stages, to_yaml(cfg), command, figures, shipped=shipped,
                                robustness=robustness)
