@@ -32,14 +32,16 @@ def _per_seed(folder: Path) -> dict:
     return out
 
 
-def _pooled(folder: Path) -> tuple[dict, list[dict]]:
+def _pooled(folder: Path, policy: str) -> tuple[dict, dict]:
     """(policy, R, mode) -> the strongest attack's cell pooled over the finished seeds (what the run's
-    ``results_all.csv`` holds once every seed is done: the bootstraps are seeded), and P(policy has
-    fewer NMAC events than neither) [CI] per (policy, R, mode) under each cell's strongest attack."""
+    ``results_all.csv`` holds once every seed is done: the bootstraps are seeded), and (reference, R,
+    mode) -> P(``policy`` has fewer NMAC events than ``reference``) [CI] under each cell's strongest
+    attack, for the references nominal, robust and neither."""
     _, cells, episodes = pool_seeds(_per_seed(folder), list(SUITES["strongest"]))
     strongest = [r for r in episodes if r["attack"] == "strongest"]
-    return {(r["policy"], float(r["R"]), r["action_mode"]): r for r in cells if r["attack"] == "strongest"}, \
-        improvements(strongest, reference="neither")
+    better = {(reference, float(p["R"]), p["action_mode"]): p for reference in ("nominal", "robust", "neither")
+              if reference != policy for p in improvements(strongest, reference=reference) if p["policy"] == policy}
+    return {(r["policy"], float(r["R"]), r["action_mode"]): r for r in cells if r["attack"] == "strongest"}, better
 
 
 def main() -> None:
@@ -50,11 +52,10 @@ def main() -> None:
     parser.add_argument("--figure", type=Path,
                         help="also draw safety against R under the strongest attack (nominal, robust, --robust, neither)")
     args = parser.parse_args()
-    cells, improvement = _pooled(args.folder)
     robust = args.robust
+    cells, better = _pooled(args.folder, robust)
     if args.figure:
         figure_strongest(list(cells.values()), args.figure, policies=("nominal", "robust", robust, "neither"))
-    over_neither = {(float(p["R"]), p["action_mode"]): p for p in improvement if p["policy"] == robust}
     rs = sorted({r for (_, r, _) in cells})
     named = ("nominal", "robust", "neither")
     policies = [p for p in named if any(k[0] == p for k in cells)] + sorted({k[0] for k in cells} - set(named))
@@ -75,6 +76,16 @@ def main() -> None:
                   f"| {_f(s['nmac_events_mean'])} [{_f(s['nmac_events_ci_lo'])}, {_f(s['nmac_events_ci_hi'])}] "
                   f"| {_f(g['mean_delay_mean'], 0)} / {_f(s['mean_delay_mean'], 0)} "
                   f"| {_f(g['completed_fraction'])} / {_f(s['completed_fraction'])} |")
+    references = sorted({k[0] for k in better}, key=("nominal", "robust", "neither").index)
+    if references:
+        print(f"\nP({robust} has fewer NMAC events than the reference) [95% CI], strongest attack\n")
+        print("| R | mode | " + " | ".join(f"vs {ref}" for ref in references) + " |")
+        print("|---|---|" + "---|" * len(references))
+        for r in rs:
+            for mode in ("greedy", "sampled"):
+                found = [better.get((ref, r, mode)) for ref in references]
+                print(f"| {r:g} | {mode} | " + " | ".join(
+                    "n/a" if p is None else f"{p['p']:.2f} [{p['p_lo']:.2f}, {p['p_hi']:.2f}]" for p in found) + " |")
     print("\n| target (issue 13) | mode | measured | met |\n|---|---|---|---|")
     for mode in ("greedy", "sampled"):
         for r in (0.0, 0.15, 0.35):
@@ -89,7 +100,7 @@ def main() -> None:
             print(f"| {robust} IQM <= 1/3 of nominal's at R = 0.95 | {mode} | {ratio:.2f} "
                   f"({_f(rob['nmac_events_iqm'])} / {_f(nom['nmac_events_iqm'])}) | {'yes' if ratio <= 1 / 3 else 'no'} |")
         for r in [r for r in rs if r >= 0.5]:
-            imp = over_neither.get((r, mode))
+            imp = better.get(("neither", r, mode))
             if imp is not None:
                 print(f"| P({robust} < neither) >= 0.75 at R = {r:g} | {mode} | {imp['p']:.2f} "
                       f"[{imp['p_lo']:.2f}, {imp['p_hi']:.2f}] | {'yes' if imp['p'] >= 0.75 else 'no'} |")
