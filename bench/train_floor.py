@@ -30,22 +30,37 @@ import torch
 from tensordict import TensorDict
 
 from torchrl_suas.envs import AirspaceEnv
-from torchrl_suas.envs.keys import ACTION_KEY, AGENTS, INTRUDER_MASK_KEY, MASK_KEY, OBSERVATION_KEY
+from torchrl_suas.envs.keys import (
+    ACTION_KEY,
+    ADV_OBS_KEY,
+    AGENTS,
+    CLEAN_OBS_KEY,
+    CORRUPTED_KEY,
+    INTRUDER_MASK_KEY,
+    MASK_KEY,
+    OBSERVATION_KEY,
+)
 from torchrl_suas.runs.config import parse_config
 from torchrl_suas.training import TrainConfig, TrainHook, collector_policy, make_model, train
 from torchrl_suas.training.builders import episode_seed
 
 
-class KeepBatches(TrainHook):
-    """Keeps a copy of every collected batch (and the CPU time the copies took, which the loop's
-    ``cpu_time`` includes) and the loop's logged wall-clock timings."""
+FLOOR_KEYS = (OBSERVATION_KEY, INTRUDER_MASK_KEY, MASK_KEY, ACTION_KEY)
+#: what the phase-2 floor reads besides: S, Xi and the corruption flag (GPSSpoofTransform's keys)
+PHASE2_KEYS = (CLEAN_OBS_KEY, ADV_OBS_KEY, CORRUPTED_KEY)
 
-    def __init__(self) -> None:
+
+class KeepBatches(TrainHook):
+    """Keeps a copy of ``keys`` of every collected batch (and the CPU time the copies took, which the
+    loop's ``cpu_time`` includes) and the loop's logged wall-clock timings."""
+
+    def __init__(self, keys=FLOOR_KEYS) -> None:
+        self.keys = tuple(keys)
         self.batches, self.copy_s, self.collect_s, self.update_s = [], 0.0, 0.0, 0.0
 
     def on_batch(self, ctx, data) -> None:
         t0 = time.process_time()
-        self.batches.append(data.select(OBSERVATION_KEY, INTRUDER_MASK_KEY, MASK_KEY, ACTION_KEY).clone())
+        self.batches.append(data.select(*self.keys).clone())
         self.copy_s += time.process_time() - t0
 
     def on_iteration_end(self, ctx, metrics) -> None:
@@ -58,12 +73,19 @@ def _agents(obs: torch.Tensor, imask: torch.Tensor) -> TensorDict:
                                           batch_size=obs.shape[:-2])}, batch_size=obs.shape[:-3])
 
 
-def floor_times(cfg: TrainConfig, batches: list, clock=time.process_time) -> dict[str, float]:
-    """Seconds of ``clock`` of the floor's three parts over ``batches`` (see the module doc)."""
+def floor_times(cfg: TrainConfig, batches: list, clock=time.process_time, teacher=None) -> dict[str, float]:
+    """Seconds of ``clock`` of the floor's parts over ``batches`` (see the module doc).
+
+    With a ``teacher`` (a :class:`~torchrl_suas.models.SUASActorCritic`), the floor of phase 2 on
+    batches kept with :data:`PHASE2_KEYS`: two more parts, *attack* (one teacher-critic forward + input
+    gradient on every step's active aircraft, the first-order attack) and *teacher* (one teacher-actor
+    forward per batch, ``pi_theta_bar(.|S)`` of ``eq:anchor_kl``), and an update whose minibatches hold
+    each row's observed and other observation (``eq:inv_kl`` needs the actor on both).
+    """
     env = AirspaceEnv(cfg.scenario(), batch_size=[cfg.num_envs], seed=cfg.seed)
     ac = make_model(cfg, env)
     policy = collector_policy(ac)
-    out = {"collect": 0.0, "update": 0.0, "env": 0.0}
+    out = {"collect": 0.0, "update": 0.0, "env": 0.0} | ({"attack": 0.0, "teacher": 0.0} if teacher else {})
     with torch.no_grad():
         t0 = clock()
         for data in batches:
@@ -73,11 +95,27 @@ def floor_times(cfg: TrainConfig, batches: list, clock=time.process_time) -> dic
     for data in batches:
         mask = data[MASK_KEY]
         obs, imask = data[OBSERVATION_KEY][mask], data[INTRUDER_MASK_KEY][mask]
+        if teacher is not None:
+            t0 = clock()
+            for t in range(data.shape[1]):
+                step = mask[:, t]
+                clean = data[CLEAN_OBS_KEY][:, t][step].requires_grad_(True)
+                value = teacher.critic(_agents(clean, data[INTRUDER_MASK_KEY][:, t][step]))["agents", "state_value"]
+                torch.autograd.grad(value.sum(), clean)
+            out["attack"] += clock() - t0
+            t0 = clock()
+            with torch.no_grad():
+                teacher.policy(_agents(data[CLEAN_OBS_KEY][mask], imask))
+            out["teacher"] += clock() - t0
+            other = torch.where(data[CORRUPTED_KEY][mask][..., None], data[CLEAN_OBS_KEY][mask], data[ADV_OBS_KEY][mask])
         t0 = clock()
         for _ in range(cfg.epochs):
             perm = torch.randperm(obs.shape[0])
             for idx in perm.split(cfg.minibatch_size):
-                td = ac.operator(_agents(obs[idx], imask[idx]))
+                rows_obs, rows_mask = obs[idx], imask[idx]
+                if teacher is not None:
+                    rows_obs, rows_mask = torch.cat([rows_obs, other[idx]]), torch.cat([rows_mask, rows_mask])
+                td = ac.operator(_agents(rows_obs, rows_mask))
                 (td["agents", "logits"].sum() + td["agents", "state_value"].sum()).backward()
         out["update"] += clock() - t0
     env.set_seed(episode_seed(cfg.seed, 0))

@@ -210,3 +210,36 @@ def test_robust_loss_sees_the_curriculum_corruption(teacher, tmp_path, monkeypat
     assert len(kl_inv) == len(loss_inv) == 2 and all(math.isfinite(v) for v in kl_inv + loss_inv)
     assert loss_inv == pytest.approx([0.01 * v for v in kl_inv], rel=1e-4, abs=1e-12)  # lambda_inv = 0.01
     assert "loss/kl_anchor" in out["last_metrics"] and math.isfinite(out["last_metrics"]["loss/kl_anchor"])
+
+
+def test_paired_actor_pass_equals_separate_passes_on_the_shared_encoder(teacher, tmp_path, monkeypatch):
+    """The loss runs the actor once over each row's observed and other observation (the critic reads the
+    embedding of the observed half): loss entries and gradients equal those of separate passes on
+    S and Xi (the path taken without the corrupted flag), on the real shared actor-critic."""
+    captured = []
+    original = RobustClipPPOLoss.forward
+
+    def spy(self, tensordict):
+        if not captured:
+            captured.append((self, tensordict.clone()))
+        return original(self, tensordict)
+
+    monkeypatch.setattr(RobustClipPPOLoss, "forward", spy)
+    run(robust_cfg(tmp_path, "paired", teacher, "curriculum=[0.5]", "max_iterations=1"))
+    loss, td = captured[0]
+    flag = td.get(loss.tensor_keys.corrupted)
+    assert flag.any() and not flag.all()  # both kinds of rows
+    results = []
+    for data in (td.clone(), td.exclude(loss.tensor_keys.corrupted)):
+        loss.zero_grad()
+        out = loss(data)
+        sum(v for k, v in out.items() if k.startswith("loss_")).backward()
+        results.append(({k: v.detach() for k, v in out.items() if k.startswith(("loss_", "kl_"))},
+                        [p.grad.clone() for p in loss.parameters() if p.grad is not None]))
+    (out_a, g_a), (out_b, g_b) = results
+    assert out_a.keys() == out_b.keys() and {"loss_objective", "loss_critic", "loss_inv", "loss_anchor"} <= out_a.keys()
+    for key in out_a:
+        torch.testing.assert_close(out_a[key], out_b[key], rtol=1e-5, atol=1e-7, msg=key)
+    assert len(g_a) == len(g_b) > 0
+    for a, b in zip(g_a, g_b):
+        torch.testing.assert_close(a, b, rtol=1e-4, atol=1e-6)

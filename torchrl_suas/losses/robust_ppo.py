@@ -62,8 +62,12 @@ class RobustClipPPOLoss(ClipPPOLoss):
 
     Cost: the observed observation is ``Xi`` where ``corrupted`` and ``S`` elsewhere, so the PPO term's
     distribution ``pi(.|tilde S)`` already is one side of ``L_inv`` on every row. For categorical
-    actors (and when ``corrupted`` is in the batch) the loss evaluates the actor once more, on the
-    *other* observation of each row, instead of twice (on ``S`` and on ``Xi``); the result is the same.
+    actors (and when ``corrupted`` is in the batch) the loss needs the actor on the *other*
+    observation of each row only, and runs it in the same call as the PPO term's: one actor pass over
+    the minibatch's observed rows followed by their other rows (``2M`` rows), whose first half feeds
+    ``L_clip``, the entropy and the critic (through what the actor writes, e.g. a shared embedding)
+    and whose second half completes ``L_inv``. The result is that of separate passes on ``S`` and
+    ``Xi``, up to float summation order.
     The teacher is frozen, so ``pi_theta_bar(.|S)`` of a row is the same in every epoch:
     :meth:`add_teacher_logits` computes it once per collected batch, and the loss reads it from the
     batch when the ``teacher_logits`` entry is there (and evaluates the teacher otherwise).
@@ -179,20 +183,57 @@ class RobustClipPPOLoss(ClipPPOLoss):
         self._observed_dist = out[1]  # pi_theta(.|tilde S), reused by kl_terms
         return out
 
+    def _other_observation(self, tensordict: TensorDictBase) -> torch.Tensor | None:
+        """Each row's observation that the actor did not observe (``S`` where ``corrupted``, else ``Xi``);
+        ``None`` when the batch has no ``corrupted`` flag."""
+        keys = self.tensor_keys
+        corrupted = tensordict.get(keys.corrupted, None)
+        if corrupted is None:
+            return None
+        clean_obs = self._batch_entry(tensordict, keys.observation_clean)
+        adv_obs = self._batch_entry(tensordict, keys.observation_adv)
+        key = keys.observation if isinstance(keys.observation, tuple) else (keys.observation,)
+        batch = (tensordict.get(key[:-1]) if len(key) > 1 else tensordict).batch_size  # the actor's batch
+        flag = corrupted.reshape(*batch, *([1] * (clean_obs.ndim - len(batch))))  # one flag per observation
+        return torch.where(flag, clean_obs, adv_obs)
+
+    def _get_cur_log_prob(self, tensordict: TensorDictBase, params=None):
+        """``ClipPPOLoss``'s current log-prob, with the actor run once on the observed rows and their
+        other observations (see the class doc); a plain pass for the proximal parameters, for
+        non-categorical actors or without the ``corrupted`` flag."""
+        self._other_dist = None
+        other_obs = self._other_observation(tensordict) if params is None else None
+        if other_obs is None:
+            return super()._get_cur_log_prob(tensordict, params)
+        td = tensordict.select(*self.actor_network.in_keys, strict=False)
+        pair = torch.cat([td, td.clone(False).set(self.tensor_keys.observation, other_obs)], dim=0)
+        with self.actor_network_params.to_module(self.actor_network):
+            dist = self.actor_network.get_dist(pair)
+        if not isinstance(dist, (D.Categorical, D.OneHotCategorical)):
+            return super()._get_cur_log_prob(tensordict, params)
+        n = td.shape[0]
+        for key in pair.keys(True, True):  # what the actor wrote (e.g. the embedding the critic reads)
+            if key not in td.keys(True, True):
+                tensordict.set(key, pair.get(key)[:n])
+        observed, self._other_dist = (type(dist)(logits=logits) for logits in dist.logits.split(n, dim=0))
+        action = tensordict.get(self.tensor_keys.action)
+        if action.requires_grad:
+            raise RuntimeError(f"tensordict stored {self.tensor_keys.action} requires grad.")
+        return observed.log_prob(action), observed, False
+
     def _clean_and_adv_dists(self, tensordict: TensorDictBase, observed: D.Distribution | None):
         """``(pi(.|S), pi(.|Xi))``, reusing ``observed = pi(.|tilde S)`` where possible."""
         keys = self.tensor_keys
         corrupted = tensordict.get(keys.corrupted, None)
         if not isinstance(observed, (D.Categorical, D.OneHotCategorical)) or corrupted is None:
             return self._dist_at(tensordict, keys.observation_clean), self._dist_at(tensordict, keys.observation_adv)
-        clean_obs = self._batch_entry(tensordict, keys.observation_clean)
-        adv_obs = self._batch_entry(tensordict, keys.observation_adv)
         flag = corrupted.reshape(observed.batch_shape)
-        flag_obs = flag.reshape(*flag.shape, *([1] * (clean_obs.ndim - flag.ndim)))
-        td = tensordict.select(*self.actor_network.in_keys, strict=False).clone(False)
-        td.set(keys.observation, torch.where(flag_obs, clean_obs, adv_obs))  # the row's other observation
-        with self.actor_network_params.to_module(self.actor_network):
-            other = self.actor_network.get_dist(td)
+        other = getattr(self, "_other_dist", None)
+        if other is None:
+            td = tensordict.select(*self.actor_network.in_keys, strict=False).clone(False)
+            td.set(keys.observation, self._other_observation(tensordict))
+            with self.actor_network_params.to_module(self.actor_network):
+                other = self.actor_network.get_dist(td)
         flag_logits = flag[..., None]
         clean = type(observed)(logits=torch.where(flag_logits, other.logits, observed.logits))
         adv = type(observed)(logits=torch.where(flag_logits, observed.logits, other.logits))
@@ -232,10 +273,10 @@ class RobustClipPPOLoss(ClipPPOLoss):
         return tensordict
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
-        self._observed_dist = None
+        self._observed_dist = self._other_dist = None
         td_out = super().forward(tensordict)
         kl_inv, kl_anchor = self.kl_terms(tensordict, self._observed_dist)
-        self._observed_dist = None
+        self._observed_dist = self._other_dist = None
         mean_inv = self._masked_mean(kl_inv, tensordict)
         td_out.set("loss_inv", self.lambda_inv * mean_inv)
         td_out.set("kl_inv", mean_inv.detach())

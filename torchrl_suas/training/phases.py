@@ -14,24 +14,26 @@ as stages (:mod:`torchrl_suas.experiments.pipeline`).
 from __future__ import annotations
 
 import functools
+from typing import Sequence
 
 from torchrl_suas.training.builders import load_teacher, make_env, make_loss, make_robust_env, make_robust_loss
 from torchrl_suas.training.config import RobustConfig, TrainConfig
 from torchrl_suas.training.curriculum import CurriculumHook
-from torchrl_suas.training.loop import train
+from torchrl_suas.training.loop import TrainHook, train
 
 __all__ = ["train_nominal", "train_robust", "PHASES"]
 
 
-def train_nominal(cfg: TrainConfig) -> dict:
-    """Phase 1: nominal PPO; returns :func:`~torchrl_suas.training.loop.train`'s summary."""
-    return train(cfg, recipe="train", env_factory=make_env, loss_factory=make_loss)
+def train_nominal(cfg: TrainConfig, hooks: Sequence[TrainHook] = ()) -> dict:
+    """Phase 1: nominal PPO; returns :func:`~torchrl_suas.training.loop.train`'s summary. ``hooks``:
+    extra :class:`~torchrl_suas.training.TrainHook` callbacks."""
+    return train(cfg, recipe="train", env_factory=make_env, loss_factory=make_loss, hooks=list(hooks))
 
 
-def train_robust(cfg: RobustConfig) -> dict:
+def train_robust(cfg: RobustConfig, hooks: Sequence[TrainHook] = ()) -> dict:
     """Phase 2 (Algorithm 1): robust PPO under R-contamination; returns
     :func:`~torchrl_suas.training.loop.train`'s summary. ``(theta, phi)`` start fresh, or from the
-    teacher with ``warm_start``."""
+    teacher with ``warm_start``; ``hooks`` run after the curriculum hook."""
     teacher = load_teacher(cfg, make_env(cfg, 1))
 
     def init_model(ac):
@@ -40,7 +42,7 @@ def train_robust(cfg: RobustConfig) -> dict:
 
     return train(cfg, recipe="robust", env_factory=make_robust_env,
                  loss_factory=functools.partial(make_robust_loss, teacher_policy=teacher.policy),
-                 hooks=[CurriculumHook()], init_model=init_model)
+                 hooks=[CurriculumHook(), *hooks], init_model=init_model)
 
 
 #: recipe name -> (schema, entry point)
