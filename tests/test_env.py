@@ -4,10 +4,13 @@ import math
 
 import pytest
 import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from torchrl.collectors import Collector
 from torchrl.envs.utils import check_env_specs
 
 from torchrl_suas.envs import AirspaceEnv, NoControlPolicy, RandomPolicy, Route, RouteNetwork, ScenarioConfig
+from torchrl_suas.envs.airspace import nearest_within
 from torchrl_suas.envs.reward import control_penalty, reward, separation_penalty
 
 HOLD, SLOW, FAST = 1, 0, 2
@@ -371,3 +374,19 @@ def test_render_snapshot_and_route_map(tmp_path):
     fig.savefig(tmp_path / "snap.png")
     fig2 = route_map()
     assert {"WP1", "WP7"} <= {t.get_text() for t in fig2.axes[0].texts}
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 4), st.integers(2, 12), st.integers(1, 6), st.floats(0.0, 1.5), st.integers(0, 2**16))
+def test_nearest_within_matches_topk_inside_the_radius(b, n, k, radius, seed):
+    """nearest_within = topk on every entry within the radius (the intruders the env observes), inf elsewhere."""
+    k = min(k, n)
+    gen = torch.Generator().manual_seed(seed)
+    pair = torch.rand(b, n, n, generator=gen)
+    pair.diagonal(dim1=1, dim2=2).fill_(float("inf"))
+    dist, idx = nearest_within(pair, k, radius)
+    ref_d, ref_i = pair.topk(k, dim=-1, largest=False, sorted=True)
+    inside = ref_d <= radius
+    assert torch.equal(dist <= radius, inside)
+    assert torch.equal(dist[inside], ref_d[inside]) and torch.equal(idx[inside], ref_i[inside])
+    assert torch.isinf(dist[~(pair <= radius).any(-1)]).all()
