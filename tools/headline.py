@@ -1,13 +1,14 @@
 """Headline tables of a ``reproduce ... suite=strongest`` run: the strongest attack, greedy and sampled.
 
-    python tools/headline.py <reproduce run folder> [--label tuned]
+    python tools/headline.py <reproduce run folder> [--label tuned] [--robust LABEL] [--figure F] [--per-seed]
 
 reads each finished seed's ``seed<k>/eval/{episodes,summary}.csv``, pools them with
 :func:`~torchrl_suas.analysis.tables.pool_seeds` (what the run writes to ``results_all.csv``: means
 and IQMs with 95% stratified bootstrap CIs over training seeds and episodes, so a partial run works
 too), and prints (1) NMAC events per episode, delay and completed flights per (policy, R) under the
 strongest attack and (2) issue 13's targets for ``robust`` (``--robust LABEL``: another evaluated
-policy) with the measured values.
+policy) with the measured values; ``--per-seed`` adds each training seed's mean NMAC events per
+episode under its strongest attack (the ``nmac_events`` column of ``seed<k>/eval/strongest.csv``).
 """
 
 from __future__ import annotations
@@ -32,6 +33,19 @@ def _per_seed(folder: Path) -> dict:
     return out
 
 
+def per_seed_table(folder: Path, rs=(0.0, 0.35, 0.95)) -> str:
+    """Markdown: one row per (policy, mode), one cell per R listing each training seed's strongest-attack
+    mean NMAC events per episode, in seed order (``seed<k>/eval/strongest.csv``)."""
+    rows = {}
+    for path in sorted(folder.glob("seed*/eval/strongest.csv"), key=lambda p: int(p.parent.parent.name[4:])):
+        for r in read_results_csv(path):
+            rows.setdefault((r["policy"], r["action_mode"]), {}).setdefault(float(r["R"]), []).append(float(r["nmac_events"]))
+    lines = ["| policy, mode | " + " | ".join(f"R = {r:g}" for r in rs) + " |", "|---|" + "---|" * len(rs)]
+    for (policy, mode), by_r in rows.items():
+        lines.append(f"| {policy}, {mode} | " + " | ".join(", ".join(f"{v:.2f}" for v in by_r.get(r, [])) for r in rs) + " |")
+    return "\n".join(lines)
+
+
 def _pooled(folder: Path, policy: str) -> tuple[dict, dict]:
     """(policy, R, mode) -> the strongest attack's cell pooled over the finished seeds (what the run's
     ``results_all.csv`` holds once every seed is done: the bootstraps are seeded), and (reference, R,
@@ -49,6 +63,7 @@ def main() -> None:
     parser.add_argument("folder", type=Path)
     parser.add_argument("--label", default="")
     parser.add_argument("--robust", default="robust", help="the policy label the targets are checked for")
+    parser.add_argument("--per-seed", action="store_true", help="also print each training seed's strongest-attack means")
     parser.add_argument("--figure", type=Path,
                         help="also draw safety against R under the strongest attack (nominal, robust, --robust, neither)")
     args = parser.parse_args()
@@ -76,6 +91,9 @@ def main() -> None:
                   f"| {_f(s['nmac_events_mean'])} [{_f(s['nmac_events_ci_lo'])}, {_f(s['nmac_events_ci_hi'])}] "
                   f"| {_f(g['mean_delay_mean'], 0)} / {_f(s['mean_delay_mean'], 0)} "
                   f"| {_f(g['completed_fraction'])} / {_f(s['completed_fraction'])} |")
+    if args.per_seed:
+        print("\nMean NMAC events per episode under the strongest attack, one value per training seed\n")
+        print(per_seed_table(args.folder))
     references = sorted({k[0] for k in better}, key=("nominal", "robust", "neither").index)
     if references:
         print(f"\nP({robust} has fewer NMAC events than the reference) [95% CI], strongest attack\n")

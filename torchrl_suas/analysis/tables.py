@@ -238,8 +238,8 @@ def write_results_csv(summary: list[dict], path: Path) -> None:
 
 
 def read_results_csv(path: Path) -> list[dict]:
-    """A ``results.csv`` / ``summary.csv`` back as summary rows (numbers as floats, an empty cell as
-    nan; ``policy``, ``action_mode`` and ``attack`` as written)."""
-    text = ("policy", "action_mode", "attack")
+    """A ``results.csv`` / ``summary.csv`` / ``strongest.csv`` back as rows (numbers as floats, an empty
+    cell as nan; ``policy``, ``action_mode``, ``attack`` and ``strongest_attack`` as written)."""
+    text = ("policy", "action_mode", "attack", "strongest_attack")
     with open(path, newline="") as f:
         return [{k: v if k in text else float(v or "nan") for k, v in row.items()} for row in csv.DictReader(f)]
