@@ -55,8 +55,8 @@ def test_stage_plan_of_the_paper_preset_by_hand():
     plan = stage_plan(parse_config(ReproduceConfig, ["preset=paper"]), [0, 1])
     assert list(plan)[:6] == ["seed0/nominal", "seed0/robust", "seed0/inv_only", "seed0/anchor_only",
                               "seed0/neither", "seed0/eval"] and len(plan) == 12
-    assert plan["seed0/nominal"] == pytest.approx(588.235) and plan["seed1/neither"] == pytest.approx(1000.0)
-    assert plan["seed0/eval"] == pytest.approx(5 * 100 * 21 * 0.28)  # 5 policies x 21 R x 100 episodes x 0.28 s
+    assert plan["seed0/nominal"] == pytest.approx(2e6 / 12000) and plan["seed1/neither"] == pytest.approx(2e6 / 6000)
+    assert plan["seed0/eval"] == pytest.approx(5 * 100 * 21 * 0.065)  # 5 policies x 21 R x 100 episodes x 0.065 s
     given = stage_plan(parse_config(ReproduceConfig, ["preset=paper"]), [0], given={"nominal": "a", "robust": "b"})
     assert list(given) == ["seed0/inv_only", "seed0/anchor_only", "seed0/neither", "seed0/eval"]
 

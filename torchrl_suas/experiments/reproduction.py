@@ -55,8 +55,12 @@ EVAL_SEED_STRIDE = 1000
 #: Seconds per unit of work on the 2-core reference machine (README, Performance), for the ETA only:
 #: per agent-transition of phase 1 / phase 2, and per simulated second of an evaluation episode.
 #: ``suite_<name>``: the evaluation's cost relative to the paper's protocol (``bench/suite_cost.py``).
-COST_PER_UNIT = {"train": 1 / 3400, "robust": 1 / 2000, "episode_s": 0.28 / 1000, "suite_paper": 1.0,
-                 "suite_strongest": 5.5}  # measured: 576-702 s per paper-preset seed (5 policies, 2 workers)
+#: seconds per agent-transition (train, robust), per evaluated episode-second, and the strongest
+#: suite's cost relative to the paper protocol's, measured at 17ab462 alone on this 2-core machine:
+#: ``reproduce preset=paper 'seeds=[1]' workers=2`` (nominal 168 s, each phase-2 stage 322-333 s two
+#: at a time, sweep 687 s) and the strongest suite's 576-702 s per paper-preset seed
+COST_PER_UNIT = {"train": 1 / 12000, "robust": 1 / 6000, "episode_s": 0.065 / 1000, "suite_paper": 1.0,
+                 "suite_strongest": 25.0}
 
 
 @dataclass
