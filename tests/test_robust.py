@@ -227,6 +227,7 @@ def test_paired_actor_pass_equals_separate_passes_on_the_shared_encoder(teacher,
     monkeypatch.setattr(RobustClipPPOLoss, "forward", spy)
     run(robust_cfg(tmp_path, "paired", teacher, "curriculum=[0.5]", "max_iterations=1"))
     loss, td = captured[0]
+    assert loss._categorical_actor  # the paired pass is the one taken with the flag
     flag = td.get(loss.tensor_keys.corrupted)
     assert flag.any() and not flag.all()  # both kinds of rows
     results = []

@@ -103,6 +103,14 @@ class RobustClipPPOLoss(ClipPPOLoss):
         self.register_buffer("lambda_anchor", torch.tensor(float(lambda_anchor)))
         self.inv_grad_through_clean = inv_grad_through_clean
         self._init_teacher(teacher_actor)
+        self._categorical_actor = self._has_categorical_distribution(actor_network)
+
+    @staticmethod
+    def _has_categorical_distribution(actor) -> bool:
+        """Whether ``actor``'s distribution class (its last probabilistic module's) is categorical, so
+        that one actor pass can serve both observations of a row (see the class doc)."""
+        classes = [m.distribution_class for m in actor.modules() if isinstance(getattr(m, "distribution_class", None), type)]
+        return bool(classes) and issubclass(classes[-1], (D.Categorical, D.OneHotCategorical))
 
     def _actor_in_keys(self) -> list:
         return [k if isinstance(k, tuple) else (k,) for k in self.actor_network.in_keys]
@@ -159,9 +167,13 @@ class RobustClipPPOLoss(ClipPPOLoss):
     # ------------------------------------------------------------------ distributions
     def _dist_at(self, tensordict: TensorDictBase, obs_key: NestedKey, teacher: bool = False) -> D.Distribution:
         """The actor's (or teacher's) action distribution with the observation read from ``obs_key``."""
+        return self._dist_of(tensordict, self._batch_entry(tensordict, obs_key), teacher)
+
+    def _dist_of(self, tensordict: TensorDictBase, obs: torch.Tensor, teacher: bool = False) -> D.Distribution:
+        """The actor's (or teacher's) action distribution on observation ``obs`` (the other in keys, e.g.
+        the intruder mask, from ``tensordict``)."""
         module = self._teacher_shell if teacher else self.actor_network
         params = self._teacher_params() if teacher else self.actor_network_params
-        obs = self._batch_entry(tensordict, obs_key)
         td = tensordict.select(*module.in_keys, strict=False).clone(False)
         td.set(self.tensor_keys.observation, obs)
         with params.to_module(module):
@@ -202,15 +214,13 @@ class RobustClipPPOLoss(ClipPPOLoss):
         other observations (see the class doc); a plain pass for the proximal parameters, for
         non-categorical actors or without the ``corrupted`` flag."""
         self._other_dist = None
-        other_obs = self._other_observation(tensordict) if params is None else None
+        other_obs = self._other_observation(tensordict) if params is None and self._categorical_actor else None
         if other_obs is None:
             return super()._get_cur_log_prob(tensordict, params)
         td = tensordict.select(*self.actor_network.in_keys, strict=False)
         pair = torch.cat([td, td.clone(False).set(self.tensor_keys.observation, other_obs)], dim=0)
         with self.actor_network_params.to_module(self.actor_network):
             dist = self.actor_network.get_dist(pair)
-        if not isinstance(dist, (D.Categorical, D.OneHotCategorical)):
-            return super()._get_cur_log_prob(tensordict, params)
         n = td.shape[0]
         for key in pair.keys(True, True):  # what the actor wrote (e.g. the embedding the critic reads)
             if key not in td.keys(True, True):
@@ -230,10 +240,7 @@ class RobustClipPPOLoss(ClipPPOLoss):
         flag = corrupted.reshape(observed.batch_shape)
         other = getattr(self, "_other_dist", None)
         if other is None:
-            td = tensordict.select(*self.actor_network.in_keys, strict=False).clone(False)
-            td.set(keys.observation, self._other_observation(tensordict))
-            with self.actor_network_params.to_module(self.actor_network):
-                other = self.actor_network.get_dist(td)
+            other = self._dist_of(tensordict, self._other_observation(tensordict))
         flag_logits = flag[..., None]
         clean = type(observed)(logits=torch.where(flag_logits, other.logits, observed.logits))
         adv = type(observed)(logits=torch.where(flag_logits, observed.logits, other.logits))
