@@ -25,19 +25,23 @@ def _f(x, digits: int = 2) -> str:
     return "n/a" if x in ("", "nan", None) else f"{float(x):.{digits}f}"
 
 
+def _seed_files(folder: Path, name: str) -> dict[int, Path]:
+    """``{training seed: seed<k>/eval/<name>}`` of every finished sweep, in seed order."""
+    found = {int(path.parent.parent.name[4:]): path for path in folder.glob(f"seed*/eval/{name}")}
+    return dict(sorted(found.items()))
+
+
 def _per_seed(folder: Path) -> dict:
     """``{training seed: (episode rows, summary rows)}`` of every finished ``seed<k>/eval`` sweep."""
-    out = {}
-    for path in sorted(folder.glob("seed*/eval/episodes.csv")):
-        out[int(path.parent.parent.name[4:])] = (read_episodes_csv(path), read_results_csv(path.parent / "summary.csv"))
-    return out
+    return {seed: (read_episodes_csv(path), read_results_csv(path.parent / "summary.csv"))
+            for seed, path in _seed_files(folder, "episodes.csv").items()}
 
 
 def per_seed_table(folder: Path, rs=(0.0, 0.35, 0.95)) -> str:
     """Markdown: one row per (policy, mode), one cell per R listing each training seed's strongest-attack
     mean NMAC events per episode, in seed order (``seed<k>/eval/strongest.csv``)."""
     rows = {}
-    for path in sorted(folder.glob("seed*/eval/strongest.csv"), key=lambda p: int(p.parent.parent.name[4:])):
+    for path in _seed_files(folder, "strongest.csv").values():
         for r in read_results_csv(path):
             rows.setdefault((r["policy"], r["action_mode"]), {}).setdefault(float(r["R"]), []).append(float(r["nmac_events"]))
     lines = ["| policy, mode | " + " | ".join(f"R = {r:g}" for r in rs) + " |", "|---|" + "---|" * len(rs)]
