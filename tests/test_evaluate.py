@@ -224,3 +224,34 @@ def test_sigint_keeps_the_finished_rollouts(tmp_path):
     rows = list(csv.DictReader(open(run_dir / "episodes.csv")))
     assert 2 <= len(rows) < 24  # the finished rollouts (one episode each), not the whole sweep
     assert not partial.exists()
+
+
+def _headline():
+    """``tools/headline.py`` as a module (a script, not part of the package)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("headline", Path(__file__).parents[1] / "tools" / "headline.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_a_policy_evaluated_alone_joins_a_sweep_of_the_same_traffic(tmp_path, capsys):
+    """Rollouts are seeded by their place in the (R, episode) grid, not by the policy, so a policy
+    evaluated alone gives the rows it has in a joint sweep (greedy and sampled); ``headline.py --add``
+    joins such sweeps and refuses, with exit 2 naming the file and key, a sweep of other traffic."""
+    args = ["episodes=2", "env.horizon=80", "progress=false", "plot=false", "action_modes=[greedy,sampled]",
+            "corruption_probs=[0.0,1.0]", "bootstrap_reps=100", "max_batch=3", "workers=1"]
+    for folder, policies in (("joint", "[nominal,robust]"), ("a", "[nominal]"), ("b", "[robust]")):
+        run(parse_config(EvalConfig, args + [f"policies={policies}", f"run_dir={tmp_path / folder / 'seed0' / 'eval'}"]))
+    headline = _headline()
+    key = lambda r: tuple(sorted((k, str(v)) for k, v in r.items()))  # noqa: E731  (str: nan == nan)
+    joint = headline._per_seed([tmp_path / "joint"])[0]
+    joined = headline._per_seed([tmp_path / "a", tmp_path / "b"])[0]
+    assert {r["policy"] for r in joined[0]} == {"nominal", "robust"}
+    assert sorted(map(key, joined[0])) == sorted(map(key, joint[0]))
+    assert sorted(map(key, joined[1])) == sorted(map(key, joint[1]))
+    run(parse_config(EvalConfig, args + ["policies=[robust]", "eval_seed=7", f"run_dir={tmp_path / 'c' / 'seed0' / 'eval'}"]))
+    with pytest.raises(SystemExit) as error:
+        headline._per_seed([tmp_path / "a", tmp_path / "c"])
+    assert error.value.code == 2 and "c/seed0/eval/config.yaml: eval_seed" in capsys.readouterr().err

@@ -1,6 +1,6 @@
 """Headline tables of a ``reproduce ... suite=strongest`` run: the strongest attack, greedy and sampled.
 
-    python tools/headline.py <reproduce run folder> [--label tuned] [--robust LABEL] [--figure F] [--per-seed]
+    python tools/headline.py <reproduce run folder> [--add FOLDER ...] [--label tuned] [--robust LABEL] [--figure F] [--per-seed]
 
 reads each finished seed's ``seed<k>/eval/{episodes,summary}.csv``, pools them with
 :func:`~torchrl_suas.analysis.tables.pool_seeds` (what the run writes to ``results_all.csv``: means
@@ -9,12 +9,19 @@ too), and prints (1) NMAC events per episode, delay and completed flights per (p
 strongest attack and (2) issue 13's targets for ``robust`` (``--robust LABEL``: another evaluated
 policy) with the measured values; ``--per-seed`` adds each training seed's mean NMAC events per
 episode under its strongest attack (the ``nmac_events`` column of ``seed<k>/eval/strongest.csv``).
+``--add FOLDER`` (repeatable) joins another run's ``seed<k>/eval`` sweeps of the same traffic (same
+``eval_seed``, ``episodes`` and ``corruption_probs``; ``evaluate`` seeds a rollout by its place in
+that grid, not by the policy) for the seeds the first folder has: its policies the first folder
+lacks, e.g. a policy trained later, evaluated alone.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
+
+import yaml
 
 from torchrl_suas.analysis.figures import figure_strongest
 from torchrl_suas.analysis.tables import improvements, pool_seeds, read_episodes_csv, read_results_csv
@@ -25,24 +32,57 @@ def _f(x, digits: int = 2) -> str:
     return "n/a" if x in ("", "nan", None) else f"{float(x):.{digits}f}"
 
 
-def _seed_files(folder: Path, name: str) -> dict[int, Path]:
-    """``{training seed: seed<k>/eval/<name>}`` of every finished sweep, in seed order."""
-    found = {int(path.parent.parent.name[4:]): path for path in folder.glob(f"seed*/eval/{name}")}
+def _seed_files(folders: list[Path], name: str) -> dict[int, list[Path]]:
+    """``{training seed: [seed<k>/eval/<name> of each folder that has it]}`` for every sweep the first
+    folder finished, in seed order."""
+    found = {int(path.parent.parent.name[4:]): [path] for path in folders[0].glob(f"seed*/eval/{name}")}
+    for folder in folders[1:]:
+        for seed, paths in found.items():
+            extra = folder / f"seed{seed}" / "eval" / name
+            paths += [extra] if extra.is_file() else []
     return dict(sorted(found.items()))
 
 
-def _per_seed(folder: Path) -> dict:
+#: the sweep settings that fix its traffic and its cells: sweeps joined by ``--add`` must share them
+SAME_TRAFFIC = ("eval_seed", "episodes", "corruption_probs", "max_batch", "simulator", "env", "attacks", "action_modes")
+
+
+def _check_same_traffic(paths: list[Path]) -> None:
+    """Exit 2, naming the file and the key, when a joined sweep's ``config.yaml`` differs from the first's."""
+    first = yaml.safe_load((paths[0].parent / "config.yaml").read_text())
+    for path in paths[1:]:
+        other = yaml.safe_load((path.parent / "config.yaml").read_text())
+        for key in SAME_TRAFFIC:
+            if other.get(key) != first.get(key):
+                print(f"headline.py: {path.parent / 'config.yaml'}: {key} = {other.get(key)!r}, but "
+                      f"{paths[0].parent / 'config.yaml'} has {first.get(key)!r} (not the same traffic)", file=sys.stderr)
+                sys.exit(2)
+
+
+def _joined(paths: list[Path], read) -> list[dict]:
+    """The rows of ``paths[0]``, then each further file's rows of policies no earlier file has."""
+    rows = []
+    for path in paths:
+        known = {r["policy"] for r in rows}
+        rows += [r for r in read(path) if r["policy"] not in known]
+    return rows
+
+
+def _per_seed(folders: list[Path]) -> dict:
     """``{training seed: (episode rows, summary rows)}`` of every finished ``seed<k>/eval`` sweep."""
-    return {seed: (read_episodes_csv(path), read_results_csv(path.parent / "summary.csv"))
-            for seed, path in _seed_files(folder, "episodes.csv").items()}
+    found = _seed_files(folders, "episodes.csv")
+    for paths in found.values():
+        _check_same_traffic(paths)
+    return {seed: (_joined(paths, read_episodes_csv), _joined([p.parent / "summary.csv" for p in paths], read_results_csv))
+            for seed, paths in found.items()}
 
 
-def per_seed_table(folder: Path, rs=(0.0, 0.35, 0.95)) -> str:
+def per_seed_table(folders: list[Path], rs=(0.0, 0.35, 0.95)) -> str:
     """Markdown: one row per (policy, mode), one cell per R listing each training seed's strongest-attack
     mean NMAC events per episode, in seed order (``seed<k>/eval/strongest.csv``)."""
     rows = {}
-    for path in _seed_files(folder, "strongest.csv").values():
-        for r in read_results_csv(path):
+    for paths in _seed_files(folders, "strongest.csv").values():
+        for r in _joined(paths, read_results_csv):
             rows.setdefault((r["policy"], r["action_mode"]), {}).setdefault(float(r["R"]), []).append(float(r["nmac_events"]))
     lines = ["| policy, mode | " + " | ".join(f"R = {r:g}" for r in rs) + " |", "|---|" + "---|" * len(rs)]
     for (policy, mode), by_r in rows.items():
@@ -50,12 +90,12 @@ def per_seed_table(folder: Path, rs=(0.0, 0.35, 0.95)) -> str:
     return "\n".join(lines)
 
 
-def _pooled(folder: Path, policy: str) -> tuple[dict, dict]:
+def _pooled(folders: list[Path], policy: str) -> tuple[dict, dict]:
     """(policy, R, mode) -> the strongest attack's cell pooled over the finished seeds (what the run's
     ``results_all.csv`` holds once every seed is done: the bootstraps are seeded), and (reference, R,
     mode) -> P(``policy`` has fewer NMAC events than ``reference``) [CI] under each cell's strongest
     attack, for the references nominal, robust and neither."""
-    _, cells, episodes = pool_seeds(_per_seed(folder), list(SUITES["strongest"]))
+    _, cells, episodes = pool_seeds(_per_seed(folders), list(SUITES["strongest"]))
     strongest = [r for r in episodes if r["attack"] == "strongest"]
     better = {(reference, float(p["R"]), p["action_mode"]): p for reference in ("nominal", "robust", "neither")
               if reference != policy for p in improvements(strongest, reference=reference) if p["policy"] == policy}
@@ -65,6 +105,8 @@ def _pooled(folder: Path, policy: str) -> tuple[dict, dict]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("folder", type=Path)
+    parser.add_argument("--add", type=Path, action="append", default=[],
+                        help="another run folder of the same traffic whose further policies join the tables")
     parser.add_argument("--label", default="")
     parser.add_argument("--robust", default="robust", help="the policy label the targets are checked for")
     parser.add_argument("--per-seed", action="store_true", help="also print each training seed's strongest-attack means")
@@ -72,7 +114,8 @@ def main() -> None:
                         help="also draw safety against R under the strongest attack (nominal, robust, --robust, neither)")
     args = parser.parse_args()
     robust = args.robust
-    cells, better = _pooled(args.folder, robust)
+    folders = [args.folder, *args.add]
+    cells, better = _pooled(folders, robust)
     if args.figure:
         figure_strongest(list(cells.values()), args.figure, policies=("nominal", "robust", robust, "neither"))
     rs = sorted({r for (_, r, _) in cells})
@@ -97,7 +140,7 @@ def main() -> None:
                   f"| {_f(g['completed_fraction'])} / {_f(s['completed_fraction'])} |")
     if args.per_seed:
         print("\nMean NMAC events per episode under the strongest attack, one value per training seed\n")
-        print(per_seed_table(args.folder))
+        print(per_seed_table(folders))
     references = sorted({k[0] for k in better}, key=("nominal", "robust", "neither").index)
     if references:
         print(f"\nP({robust} has fewer NMAC events than the reference) [95% CI], strongest attack\n")
