@@ -1,6 +1,6 @@
 """Headline tables of a ``reproduce ... suite=strongest`` run: the strongest attack, greedy and sampled.
 
-    python tools/headline.py <reproduce run folder> [--add FOLDER ...] [--label tuned] [--robust LABEL] [--figure F] [--per-seed]
+    python tools/headline.py <reproduce run folder> [--add FOLDER ...] [--label tuned] [--robust LABEL] [--vs LABEL ...] [--figure F] [--per-seed]
 
 reads each finished seed's ``seed<k>/eval/{episodes,summary}.csv``, pools them with
 :func:`~torchrl_suas.analysis.tables.pool_seeds` (what the run writes to ``results_all.csv``: means
@@ -12,7 +12,8 @@ episode under its strongest attack (the ``nmac_events`` column of ``seed<k>/eval
 ``--add FOLDER`` (repeatable) joins another run's ``seed<k>/eval`` sweeps of the same traffic (same
 ``eval_seed``, ``episodes`` and ``corruption_probs``; ``evaluate`` seeds a rollout by its place in
 that grid, not by the policy) for the seeds the first folder has: its policies the first folder
-lacks, e.g. a policy trained later, evaluated alone.
+lacks, e.g. a policy trained later, evaluated alone (so the seeds pooled are the first folder's).
+``--vs LABEL`` (repeatable) adds a reference to the probabilities of improvement.
 """
 
 from __future__ import annotations
@@ -90,14 +91,14 @@ def per_seed_table(folders: list[Path], rs=(0.0, 0.35, 0.95)) -> str:
     return "\n".join(lines)
 
 
-def _pooled(folders: list[Path], policy: str) -> tuple[dict, dict]:
+def _pooled(folders: list[Path], policy: str, references=("nominal", "robust", "neither")) -> tuple[dict, dict]:
     """(policy, R, mode) -> the strongest attack's cell pooled over the finished seeds (what the run's
     ``results_all.csv`` holds once every seed is done: the bootstraps are seeded), and (reference, R,
     mode) -> P(``policy`` has fewer NMAC events than ``reference``) [CI] under each cell's strongest
-    attack, for the references nominal, robust and neither."""
+    attack, for each of ``references``."""
     _, cells, episodes = pool_seeds(_per_seed(folders), list(SUITES["strongest"]))
     strongest = [r for r in episodes if r["attack"] == "strongest"]
-    better = {(reference, float(p["R"]), p["action_mode"]): p for reference in ("nominal", "robust", "neither")
+    better = {(reference, float(p["R"]), p["action_mode"]): p for reference in references
               if reference != policy for p in improvements(strongest, reference=reference) if p["policy"] == policy}
     return {(r["policy"], float(r["R"]), r["action_mode"]): r for r in cells if r["attack"] == "strongest"}, better
 
@@ -107,6 +108,8 @@ def main() -> None:
     parser.add_argument("folder", type=Path)
     parser.add_argument("--add", type=Path, action="append", default=[],
                         help="another run folder of the same traffic whose further policies join the tables")
+    parser.add_argument("--vs", action="append", default=[], metavar="LABEL",
+                        help="another reference policy for P(--robust has fewer NMAC events than it)")
     parser.add_argument("--label", default="")
     parser.add_argument("--robust", default="robust", help="the policy label the targets are checked for")
     parser.add_argument("--per-seed", action="store_true", help="also print each training seed's strongest-attack means")
@@ -115,7 +118,8 @@ def main() -> None:
     args = parser.parse_args()
     robust = args.robust
     folders = [args.folder, *args.add]
-    cells, better = _pooled(folders, robust)
+    references = ("nominal", "robust", "neither", *args.vs)
+    cells, better = _pooled(folders, robust, references)
     if args.figure:
         figure_strongest(list(cells.values()), args.figure, policies=("nominal", "robust", robust, "neither"))
     rs = sorted({r for (_, r, _) in cells})
@@ -141,7 +145,7 @@ def main() -> None:
     if args.per_seed:
         print("\nMean NMAC events per episode under the strongest attack, one value per training seed\n")
         print(per_seed_table(folders))
-    references = sorted({k[0] for k in better}, key=("nominal", "robust", "neither").index)
+    references = sorted({k[0] for k in better}, key=references.index)
     if references:
         print(f"\nP({robust} has fewer NMAC events than the reference) [95% CI], strongest attack\n")
         print("| R | mode | " + " | ".join(f"vs {ref}" for ref in references) + " |")
