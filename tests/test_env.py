@@ -11,7 +11,7 @@ from torchrl.envs.utils import check_env_specs
 
 from torchrl_suas.envs import AirspaceEnv, NoControlPolicy, RandomPolicy, Route, RouteNetwork, ScenarioConfig
 from torchrl_suas.envs.airspace import nearest_within
-from torchrl_suas.envs.reward import control_penalty, reward, separation_penalty
+from torchrl_suas.envs.reward import control_penalty, delay_penalty, reward, separation_penalty
 
 HOLD, SLOW, FAST = 1, 0, 2
 QUIET = dict(arrival_rate=0.0)  # no random arrivals: scripted aircraft only
@@ -263,6 +263,36 @@ def test_env_reward_on_true_next_state(d):
     q = separation_penalty(torch.tensor(d), env.config).item()
     assert nxt["agents", "reward"][0, :2, 0].tolist() == pytest.approx([q - 0.001, q - 0.001], abs=1e-5)
     assert (nxt["agents", "reward"][0, 2:] == 0).all()
+
+
+def test_delay_penalty_by_hand_and_off_by_default():
+    """-lambda_delay * dt * max(0, 1 - v / 20): nothing at or above cruise; 0 in the paper's reward."""
+    cfg = ScenarioConfig(lambda_delay=0.01)
+    assert delay_penalty(torch.tensor([10.0, 15.0, 20.0, 30.0]), cfg).tolist() == pytest.approx([-0.005, -0.0025, 0.0, 0.0])
+    d, u, v = torch.tensor([[float("inf")]]), torch.tensor([-2.57]), torch.tensor([15.0])
+    assert reward(d, u, cfg, v).item() == pytest.approx(-0.001 - 0.0025)
+    assert reward(d, u, ScenarioConfig(), v).item() == reward(d, u, ScenarioConfig()).item() == pytest.approx(-0.001)
+    with pytest.raises(ValueError, match="speed="):
+        reward(d, u, cfg)
+    with pytest.raises(ValueError, match="lambda_delay"):
+        ScenarioConfig(lambda_delay=-1.0)
+
+
+@given(st.lists(st.floats(7.5, 36.0), min_size=1, max_size=50), st.floats(0.0, 1.0))
+@settings(max_examples=50, deadline=None)
+def test_delay_term_sums_to_the_delay(speeds, weight):
+    """Over a flight never faster than cruise the term sums to -lambda_delay x (T - L / v_cruise)."""
+    cfg = ScenarioConfig(lambda_delay=weight)
+    v = torch.tensor(speeds, dtype=torch.float64).clamp(max=cfg.cruise_speed)
+    flight_time, length = cfg.dt * len(speeds), float((v * cfg.dt).sum())
+    assert float(delay_penalty(v, cfg).sum()) == pytest.approx(-weight * (flight_time - length / cfg.cruise_speed), abs=1e-9)
+
+
+def test_env_delay_term_on_the_speed_after_the_step():
+    env, td = scripted_env(lambda_delay=0.01)
+    env.place_aircraft(0, 0, route=0, leg=1, xy=(500.0, 500.0), psi=math.pi / 4, speed=20.0)
+    nxt = step(env, td, {0: SLOW})  # 20 -> 17.43 m/s, no intruder
+    assert nxt["agents", "reward"][0, 0, 0].item() == pytest.approx(-0.001 - 0.01 * (1 - 17.43 / 20.0), abs=1e-6)
 
 
 # ---------------------------------------------------------------- metrics

@@ -35,7 +35,8 @@ Keys (``m = max_intruders``, ``"agents"`` is a nested ``Composite`` of shape ``[
 - ``("agents", "intruder_mask")`` ``[B, N, 1+m]`` bool: which rows are real (row 0: ownship active).
 - ``("agents", "mask")`` ``[B, N]`` bool: active aircraft.
 - ``("agents", "action")`` ``Categorical(3)``: 0 is -2.57, 1 hold, 2 +2.57 m/s.
-- ``("agents", "reward")`` ``[B, N, 1]``: ``eq:reward`` on the true next state.
+- ``("agents", "reward")`` ``[B, N, 1]``: ``eq:reward`` on the true next state (plus the optional delay
+  term, ``ScenarioConfig.lambda_delay``, 0 by default).
 - ``("agents", "done" | "terminated" | "truncated")`` ``[B, N, 1]``; root ``done | terminated |
   truncated`` ``[B, 1]`` (truncated at the horizon; only the root resets an airspace).
 - ``("episode", name)`` ``[B]``: cumulative safety metrics, see :mod:`torchrl_suas.envs.metrics`.
@@ -337,7 +338,7 @@ class AirspaceEnv(EnvBase):
         # aircraft that just arrived get their reward but leave the observation (slot freed)
         obs = obs * self.active[..., None, None]
         row_mask = row_mask & self.active[..., None]
-        rew = torch.where(acted, reward_fn(intruder_dist, command, cfg), torch.zeros_like(command))
+        rew = torch.where(acted, reward_fn(intruder_dist, command, cfg, self.speed), torch.zeros_like(command))
         self.metrics.update_pairs(pair, cfg.nmac_radius, cfg.detection_radius, cfg.dt, GHOST_DISTANCE)
         flight_time = self.time[:, None] - self.spawn_time
         nominal = self.routes.length[self.route] / cfg.cruise_speed

@@ -37,6 +37,9 @@ class ScenarioConfig:
     Observation and reward (``eq:reward``)
         max_intruders m = 5, detection_radius d_r = 500 m, nmac_radius d_pz = 100 m,
         alpha = 0.1, beta = 2e-4, c_nmac = 1, lambda_u = 0.001.
+        lambda_delay: weight of the delay term (*ours*, not in ``eq:reward``; default 0, the paper's
+            reward): :func:`~torchrl_suas.envs.reward.delay_penalty` adds
+            ``-lambda_delay * dt * max(0, 1 - v / cruise_speed)`` per aircraft and step.
     """
 
     # traffic
@@ -63,6 +66,7 @@ class ScenarioConfig:
     beta: float = 2e-4
     c_nmac: float = 1.0
     lambda_u: float = 0.001
+    lambda_delay: float = 0.0
     network: RouteNetwork = field(default_factory=paper_network)
 
     def __post_init__(self):
@@ -114,7 +118,7 @@ class ScenarioConfig:
         _require(self.nmac_radius > 0, "nmac_radius", "> 0 m", self.nmac_radius)
         _require(self.nmac_radius <= self.detection_radius <= MAX_DETECTION_RADIUS, "detection_radius",
                  f"in [nmac_radius = {self.nmac_radius} m, {MAX_DETECTION_RADIUS:.0f} m]", self.detection_radius)
-        for name in ("alpha", "beta", "c_nmac", "lambda_u"):
+        for name in ("alpha", "beta", "c_nmac", "lambda_u", "lambda_delay"):
             _require(getattr(self, name) >= 0, name, ">= 0", getattr(self, name))
         reach = self.dt * (self.speed_max + math.hypot(self.wind_east, self.wind_north) + self.wind_random_max)
         _require(reach <= self.nmac_radius, "dt",
