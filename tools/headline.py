@@ -118,8 +118,8 @@ def main() -> None:
     args = parser.parse_args()
     robust = args.robust
     folders = [args.folder, *args.add]
-    references = ("nominal", "robust", "neither", *args.vs)
-    cells, better = _pooled(folders, robust, references)
+    candidates = ("nominal", "robust", "neither", *args.vs)
+    cells, better = _pooled(folders, robust, candidates)
     if args.figure:
         figure_strongest(list(cells.values()), args.figure, policies=("nominal", "robust", robust, "neither"))
     rs = sorted({r for (_, r, _) in cells})
@@ -145,7 +145,7 @@ def main() -> None:
     if args.per_seed:
         print("\nMean NMAC events per episode under the strongest attack, one value per training seed\n")
         print(per_seed_table(folders))
-    references = sorted({k[0] for k in better}, key=references.index)
+    references = sorted({k[0] for k in better}, key=candidates.index)
     if references:
         print(f"\nP({robust} has fewer NMAC events than the reference) [95% CI], strongest attack\n")
         print("| R | mode | " + " | ".join(f"vs {ref}" for ref in references) + " |")

@@ -53,12 +53,11 @@ SUITE_PROTOCOLS = {
 EVAL_SEED_BASE = 20_000
 EVAL_SEED_STRIDE = 1000
 #: Seconds per unit of work on the 2-core reference machine (README, Performance), for the ETA only:
-#: per agent-transition of phase 1 / phase 2, and per simulated second of an evaluation episode.
-#: ``suite_<name>``: the evaluation's cost relative to the paper's protocol (``bench/suite_cost.py``).
-#: seconds per agent-transition (train, robust), per evaluated episode-second, and the strongest
-#: suite's cost relative to the paper protocol's, measured at 17ab462 alone on this 2-core machine:
-#: ``reproduce preset=paper 'seeds=[1]' workers=2`` (nominal 168 s, each phase-2 stage 322-333 s two
-#: at a time, sweep 687 s) and the strongest suite's 576-702 s per paper-preset seed
+#: per agent-transition of phase 1 / phase 2, per simulated second of an evaluation episode, and
+#: ``suite_<name>``, the evaluation's cost relative to the paper's protocol (``bench/suite_cost.py``).
+#: Measured at 17ab462 alone: ``reproduce preset=paper 'seeds=[1]' workers=2`` (nominal 168 s, each
+#: phase-2 stage 322-333 s two at a time, sweep 687 s) and the strongest suite's 576-702 s per
+#: paper-preset seed.
 COST_PER_UNIT = {"train": 1 / 12000, "robust": 1 / 6000, "episode_s": 0.065 / 1000, "suite_paper": 1.0,
                  "suite_strongest": 25.0}
 
