@@ -247,6 +247,8 @@ def test_a_policy_evaluated_alone_joins_a_sweep_of_the_same_traffic(tmp_path, ca
     headline = _headline()
     key = lambda r: tuple(sorted((k, str(v)) for k, v in r.items()))  # noqa: E731  (str: nan == nan)
     joint = headline._per_seed([tmp_path / "joint"])[0]
+    assert list(headline._per_seed([tmp_path / "joint"], seeds=[0])) == [0]
+    assert headline._per_seed([tmp_path / "joint"], seeds=[1]) == {}  # ``--seeds``: only the seeds named
     joined = headline._per_seed([tmp_path / "a", tmp_path / "b"])[0]
     assert {r["policy"] for r in joined[0]} == {"nominal", "robust"}
     assert sorted(map(key, joined[0])) == sorted(map(key, joint[0]))

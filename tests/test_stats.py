@@ -109,3 +109,15 @@ def test_pool_seeds_by_hand():
     assert cell["strongest"]["nmac_events_mean"] == pytest.approx((0 + 3 + 4 + 2) / 4)
     assert cell["a"]["nmac_events_mean"] == pytest.approx(2.0) and cell["a"]["completed_fraction"] == pytest.approx(0.9)
     assert len(pooled) == 8 + 4 and all(r["train_seed"] in (0, 1) for r in pooled)
+
+
+def test_improvements_pair_the_same_training_seeds():
+    """P(improvement) by hand on seeds 0 and 1 (X = {0, 0} against Y = {0, 1} on one episode: 0.75),
+    and no value at all against a reference that lacks one of the policy's seeds (each training seed
+    is evaluated on its own traffic, so its runs are only comparable over the same seeds)."""
+    from torchrl_suas.analysis.tables import improvements
+
+    rows = [_row("x", s, 0.5, "a", 0, 0.0) for s in (0, 1)] + [_row("y", s, 0.5, "a", 0, float(s)) for s in (0, 1)]
+    (both,) = improvements(rows, reference="y", reps=100)
+    assert (both["policy"], both["p"]) == ("x", 0.75)
+    assert improvements(rows + [_row("x", 2, 0.5, "a", 0, 0.0)], reference="y", reps=100) == []

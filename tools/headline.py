@@ -1,6 +1,6 @@
 """Headline tables of a ``reproduce ... suite=strongest`` run: the strongest attack, greedy and sampled.
 
-    python tools/headline.py <reproduce run folder> [--add FOLDER ...] [--label tuned] [--robust LABEL] [--vs LABEL ...] [--figure F] [--per-seed]
+    python tools/headline.py <reproduce run folder> [--add FOLDER ...] [--label tuned] [--robust LABEL] [--vs LABEL ...] [--seeds K ...] [--figure F] [--per-seed]
 
 reads each finished seed's ``seed<k>/eval/{episodes,summary}.csv``, pools them with
 :func:`~torchrl_suas.analysis.tables.pool_seeds` (what the run writes to ``results_all.csv``: means
@@ -13,7 +13,9 @@ episode under its strongest attack (the ``nmac_events`` column of ``seed<k>/eval
 ``eval_seed``, ``episodes`` and ``corruption_probs``; ``evaluate`` seeds a rollout by its place in
 that grid, not by the policy) for the seeds the first folder has: its policies the first folder
 lacks, e.g. a policy trained later, evaluated alone (so the seeds pooled are the first folder's).
-``--vs LABEL`` (repeatable) adds a reference to the probabilities of improvement.
+``--vs LABEL`` (repeatable) adds a reference to the probabilities of improvement. ``--seeds K ...``
+pools only those training seeds, e.g. the seeds a reference was trained for: P(improvement) compares
+every training run of a policy with every run of the reference, so both must cover the same seeds.
 """
 
 from __future__ import annotations
@@ -33,10 +35,11 @@ def _f(x, digits: int = 2) -> str:
     return "n/a" if x in ("", "nan", None) else f"{float(x):.{digits}f}"
 
 
-def _seed_files(folders: list[Path], name: str) -> dict[int, list[Path]]:
+def _seed_files(folders: list[Path], name: str, seeds=None) -> dict[int, list[Path]]:
     """``{training seed: [seed<k>/eval/<name> of each folder that has it]}`` for every sweep the first
-    folder finished, in seed order."""
+    folder finished (of ``seeds`` only, when given), in seed order."""
     found = {int(path.parent.parent.name[4:]): [path] for path in folders[0].glob(f"seed*/eval/{name}")}
+    found = {k: v for k, v in found.items() if seeds is None or k in seeds}
     for folder in folders[1:]:
         for seed, paths in found.items():
             extra = folder / f"seed{seed}" / "eval" / name
@@ -69,20 +72,21 @@ def _joined(paths: list[Path], read) -> list[dict]:
     return rows
 
 
-def _per_seed(folders: list[Path]) -> dict:
-    """``{training seed: (episode rows, summary rows)}`` of every finished ``seed<k>/eval`` sweep."""
-    found = _seed_files(folders, "episodes.csv")
+def _per_seed(folders: list[Path], seeds=None) -> dict:
+    """``{training seed: (episode rows, summary rows)}`` of every finished ``seed<k>/eval`` sweep (of
+    ``seeds`` only, when given)."""
+    found = _seed_files(folders, "episodes.csv", seeds)
     for paths in found.values():
         _check_same_traffic(paths)
     return {seed: (_joined(paths, read_episodes_csv), _joined([p.parent / "summary.csv" for p in paths], read_results_csv))
             for seed, paths in found.items()}
 
 
-def per_seed_table(folders: list[Path], rs=(0.0, 0.35, 0.95)) -> str:
+def per_seed_table(folders: list[Path], rs=(0.0, 0.35, 0.95), seeds=None) -> str:
     """Markdown: one row per (policy, mode), one cell per R listing each training seed's strongest-attack
     mean NMAC events per episode, in seed order (``seed<k>/eval/strongest.csv``)."""
     rows = {}
-    for paths in _seed_files(folders, "strongest.csv").values():
+    for paths in _seed_files(folders, "strongest.csv", seeds).values():
         for r in _joined(paths, read_results_csv):
             rows.setdefault((r["policy"], r["action_mode"]), {}).setdefault(float(r["R"]), []).append(float(r["nmac_events"]))
     lines = ["| policy, mode | " + " | ".join(f"R = {r:g}" for r in rs) + " |", "|---|" + "---|" * len(rs)]
@@ -91,12 +95,13 @@ def per_seed_table(folders: list[Path], rs=(0.0, 0.35, 0.95)) -> str:
     return "\n".join(lines)
 
 
-def _pooled(folders: list[Path], policy: str, references=("nominal", "robust", "neither")) -> tuple[dict, dict]:
+def _pooled(folders: list[Path], policy: str, references=("nominal", "robust", "neither"),
+            seeds=None) -> tuple[dict, dict]:
     """(policy, R, mode) -> the strongest attack's cell pooled over the finished seeds (what the run's
     ``results_all.csv`` holds once every seed is done: the bootstraps are seeded), and (reference, R,
     mode) -> P(``policy`` has fewer NMAC events than ``reference``) [CI] under each cell's strongest
     attack, for each of ``references``."""
-    _, cells, episodes = pool_seeds(_per_seed(folders), list(SUITES["strongest"]))
+    _, cells, episodes = pool_seeds(_per_seed(folders, seeds), list(SUITES["strongest"]))
     strongest = [r for r in episodes if r["attack"] == "strongest"]
     better = {(reference, float(p["R"]), p["action_mode"]): p for reference in references
               if reference != policy for p in improvements(strongest, reference=reference) if p["policy"] == policy}
@@ -112,6 +117,7 @@ def main() -> None:
                         help="another reference policy for P(--robust has fewer NMAC events than it)")
     parser.add_argument("--label", default="")
     parser.add_argument("--robust", default="robust", help="the policy label the targets are checked for")
+    parser.add_argument("--seeds", type=int, nargs="+", metavar="K", help="pool only these training seeds")
     parser.add_argument("--per-seed", action="store_true", help="also print each training seed's strongest-attack means")
     parser.add_argument("--figure", type=Path,
                         help="also draw safety against R under the strongest attack (nominal, robust, --robust, neither)")
@@ -119,7 +125,7 @@ def main() -> None:
     robust = args.robust
     folders = [args.folder, *args.add]
     candidates = ("nominal", "robust", "neither", *args.vs)
-    cells, better = _pooled(folders, robust, candidates)
+    cells, better = _pooled(folders, robust, candidates, args.seeds)
     if args.figure:
         figure_strongest(list(cells.values()), args.figure, policies=("nominal", "robust", robust, "neither"))
     rs = sorted({r for (_, r, _) in cells})
@@ -144,7 +150,7 @@ def main() -> None:
                   f"| {_f(g['completed_fraction'])} / {_f(s['completed_fraction'])} |")
     if args.per_seed:
         print("\nMean NMAC events per episode under the strongest attack, one value per training seed\n")
-        print(per_seed_table(folders))
+        print(per_seed_table(folders, seeds=args.seeds))
     references = sorted({k[0] for k in better}, key=candidates.index)
     if references:
         print(f"\nP({robust} has fewer NMAC events than the reference) [95% CI], strongest attack\n")

@@ -144,14 +144,19 @@ def pool_seeds(per_seed: dict[int, tuple[list[dict], list[dict]]], suite: list[s
     return table, cells, pooled
 
 
+def _train_seeds(rows: list[dict]) -> set:
+    return {r.get("train_seed") for r in rows}
+
+
 def improvements(rows: list[dict], reference: str = "nominal", reps: int = 1000) -> list[dict]:
     """P(policy has fewer NMAC events than ``reference``) with its 95% CI, per cell (same R, mode and
-    attack; episode ``e`` is the same traffic for both)."""
+    attack; episode ``e`` is the same traffic for both). A cell whose training seeds differ from the
+    reference's is left out: each seed has its own traffic."""
     cells = group_by_cell(rows)
     out = []
     for (policy, r, mode, attack), items in cells.items():
         ref = cells.get((reference, r, mode, attack))
-        if policy == reference or ref is None:
+        if policy == reference or ref is None or _train_seeds(items) != _train_seeds(ref):
             continue
         x, y = score_matrix(items, "nmac_events"), score_matrix(ref, "nmac_events")
         if x.shape[1] != y.shape[1]:
