@@ -72,6 +72,9 @@ CASES = [
     ("robust", ["teacher={root}/base", "warm_start=true", *TINY, "model.hidden=32"], "warm_start: "),
     ("robust", ["teacher={root}/text.pt", *TINY], "teacher:"),
     ("robust", ["teacher=no_such_policy", *TINY], "teacher:"),
+    ("reproduce", ["preset=tuned", "robust_train.env.lambda_delay=-1"], "robust_train.env.lambda_delay: must be >= 0"),
+    ("reproduce", ["robust_train.env.bogus=1"], "robust_train.env.bogus: unknown scenario field"),
+    ("reproduce", ["robust_train.banana=1"], "robust_train.banana: must be a field of the robust recipe"),
 ]
 if not torch.cuda.is_available():
     CASES.append(("train", ["device=cuda"], "CUDA is not available"))

@@ -61,6 +61,33 @@ def test_stage_plan_of_the_paper_preset_by_hand():
     assert list(given) == ["seed0/inv_only", "seed0/anchor_only", "seed0/neither", "seed0/eval"]
 
 
+def test_robust_train_overrides_the_phase2_stages_only(tmp_path):
+    """``robust_train``: the 4x robust stage with the delay term on top of the tuned preset; phase 1
+    keeps the preset's budget and scenario, ``env`` is merged key by key, and the ETA follows."""
+    from torchrl_suas.experiments.reproduction import phase2_common, stage_plan, train_common
+
+    cfg = parse_config(ReproduceConfig, ["preset=tuned", "train_env.horizon=900", "robust_train.total_agent_transitions=8000000",
+                                         "robust_train.env.lambda_delay=0.005"])
+    one, two = train_common(cfg, 3), phase2_common(cfg, 3)
+    assert (one["total_agent_transitions"], one["env"], one["entropy_coeff"]) == (2_000_000, {"horizon": 900}, 0.01)
+    assert (two["total_agent_transitions"], two["env"], two["entropy_coeff"]) == (
+        8_000_000, {"horizon": 900, "lambda_delay": 0.005}, 0.01)
+    assert {k: v for k, v in two.items() if k not in ("total_agent_transitions", "env")} == \
+        {k: v for k, v in one.items() if k not in ("total_agent_transitions", "env")}
+    plan = stage_plan(cfg, [3])
+    assert plan["seed3/nominal"] == pytest.approx(2e6 / 12000) and plan["seed3/neither"] == pytest.approx(8e6 / 6000)
+    # what the neither stage's robust recipe is given
+    from torchrl_suas.experiments.pipeline import PHASES, training_overrides
+    from torchrl_suas.experiments.reproduction import phase2_jobs
+
+    settings = phase2_jobs(cfg, {"nominal": "nominal_tuned_seed3"})["neither"]
+    stage = parse_config(PHASES["robust"][0], training_overrides(tmp_path / "neither", settings, two))
+    assert (stage.total_agent_transitions, stage.env["lambda_delay"], stage.env["horizon"]) == (8_000_000, 0.005, 900)
+    assert (stage.lambda_inv, stage.lambda_anchor, stage.seed) == (0.0, 0.0, 3)
+    assert phase2_common(parse_config(ReproduceConfig, ["preset=tuned"]), 0) == train_common(
+        parse_config(ReproduceConfig, ["preset=tuned"]), 0)
+
+
 def test_pipeline_progress_counts_stages_and_drops_skipped_ones(tmp_path):
     from torchrl_suas.runs.stages import PipelineProgress, run_stage
 

@@ -18,6 +18,7 @@ total_agent_transitions: 0
 episodes: 0
 corruption_probs: []
 train: {}
+robust_train: {}
 train_env: {}
 variants: null
 workers: 1

@@ -34,7 +34,7 @@ from torchrl_suas.experiments.pipeline import (
     training_record,
     training_spec,
 )
-from torchrl_suas.experiments.reproduction import POLICIES, evaluation_args, log, phase2_jobs, train_common
+from torchrl_suas.experiments.reproduction import POLICIES, evaluation_args, log, phase2_common, phase2_jobs, train_common
 from torchrl_suas.runs.config import parse_config
 from torchrl_suas.runs.ray_backend import ray_session, submit, task_threads
 from torchrl_suas.runs.stages import record_stage, up_to_date
@@ -113,6 +113,7 @@ def run_seeds_on_ray(cfg, root: Path, seeds: list[int], given: dict[int, dict[st
         for seed in seeds:
             folder = root / f"seed{seed}"
             common = {**train_common(cfg, seed), "threads": threads, "progress": False}
+            common2 = {**phase2_common(cfg, seed), "threads": threads, "progress": False}
             teacher_task: tuple = ()
             if "nominal" not in checkpoints[seed]:
                 task = TrainingTask(seed, "nominal", "train", folder / "nominal",
@@ -125,7 +126,7 @@ def run_seeds_on_ray(cfg, root: Path, seeds: list[int], given: dict[int, dict[st
                 checkpoints[seed]["nominal"] = task.checkpoint
             for name, settings in phase2_jobs(cfg, checkpoints[seed]).items():
                 task = TrainingTask(seed, name, "robust", folder / name,
-                                    training_overrides(folder / name, settings, common))
+                                    training_overrides(folder / name, settings, common2))
                 tasks[seed].append(task)
                 if not teacher_task:  # the teacher exists: the stage can be checked now
                     task.record = _check(task, progress)

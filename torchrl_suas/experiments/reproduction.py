@@ -21,27 +21,29 @@ import multiprocessing
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Optional
 
 from torchrl_suas.envs import ScenarioConfig
 from torchrl_suas.evaluation.config import SUITE_EPISODES, SUITE_GRID
-from torchrl_suas.experiments.pipeline import POLICIES, VARIANTS, evaluation_stage, training_stage
+from torchrl_suas.experiments.pipeline import PHASES, POLICIES, VARIANTS, evaluation_stage, training_stage
 from torchrl_suas.pretrained import available, shipped_path
 from torchrl_suas.runs.compose import load_presets
-from torchrl_suas.runs.config import RayConfig, RecipeConfig, check, check_backend, to_dict
+from torchrl_suas.runs.config import ConfigError, RayConfig, RecipeConfig, check, check_backend, scenario, to_dict
 
 __all__ = ["PRESETS", "POLICIES", "SUITE_PROTOCOLS", "ReproduceConfig", "stage_plan", "run_seed", "run_seeds",
-           "preset_policies", "shipped_seeds", "shipped_policies", "log", "train_common", "phase2_jobs",
+           "preset_policies", "shipped_seeds", "shipped_policies", "log", "train_common", "phase2_common", "phase2_jobs",
            "evaluation_args"]
 
 #: The presets (``conf/preset/<name>.yaml``): ``quick`` (a smoke run), ``paper`` (the paper's
 #: budgets and grid) and ``tuned`` (ours: c_H = 0.01, see docs/training-dynamics.md).
 PRESETS = load_presets()
-#: Defaults of the optional preset keys: the ablation variants trained besides ``robust`` and the
-#: suffix of the preset's shipped policy names (``robust`` + ``_tuned`` + ``_seed<k>`` for k > 0).
-PRESET_DEFAULTS = {"variants": ["inv_only", "anchor_only", "neither"], "shipped": ""}
+#: Defaults of the optional preset keys: the ablation variants trained besides ``robust``, the
+#: suffix of the preset's shipped policy names (``robust`` + ``_tuned`` + ``_seed<k>`` for k > 0) and
+#: the overrides of its phase-2 stages only (on top of ``train``).
+PRESET_DEFAULTS = {"variants": ["inv_only", "anchor_only", "neither"], "shipped": "", "robust_train": {}}
 #: The evaluation protocols of ``suite=``: evaluate overrides of the sweep stage.
 SUITE_PROTOCOLS = {
     "paper": {"attack": "first_order", "attack_target": "teacher"},
@@ -68,7 +70,10 @@ class ReproduceConfig(RecipeConfig):
 
     preset: quick | paper | tuned. seeds: training seeds. total_agent_transitions: budget per training.
     episodes, corruption_probs: the evaluation sweep. train: extra overrides of every training stage
-    (e.g. ``train.num_envs=32``); train_env: scenario overrides for training only (evaluation always
+    (e.g. ``train.num_envs=32``); robust_train: overrides of the phase-2 stages only (robust and its
+    variants), on top of ``train`` and ``train_env``, ``env`` merged key by key (e.g.
+    ``robust_train.total_agent_transitions=8000000 robust_train.env.lambda_delay=0.005``: the 4x robust
+    stage with the delay term of docs/report-tuned.md); train_env: scenario overrides for training only (evaluation always
     uses ``env`` on top of the preset's evaluation scenario: the paper scenario for ``paper``, a 300 s
     horizon for ``quick``). variants: ablations to train besides ``full`` (default: the preset's;
     ``tuned`` trains ``neither`` only). workers: processes for the phase-2 trainings and the sweep.
@@ -89,6 +94,7 @@ class ReproduceConfig(RecipeConfig):
     episodes: int = 0
     corruption_probs: list = field(default_factory=list)
     train: dict = field(default_factory=dict)
+    robust_train: dict = field(default_factory=dict)
     train_env: dict = field(default_factory=dict)
     variants: Optional[list] = None
     workers: int = 1
@@ -108,12 +114,25 @@ class ReproduceConfig(RecipeConfig):
         check(self.episodes >= 0, "episodes", ">= 0 (0: the preset's)", self.episodes)
         check(self.workers >= 1, "workers", ">= 1", self.workers)
         check(self.suite in SUITE_PROTOCOLS, "suite", f"one of {sorted(SUITE_PROTOCOLS)}", self.suite)
+        self._check_robust_train()
         if self.pretrained and not self.seeds:
             self.seeds = [0]
         if self.pretrained:
             shipped = shipped_seeds(self.preset)
             check(set(int(s) for s in self.resolved("seeds")) <= set(shipped), "seeds",
                   f"shipped training seeds {shipped} with pretrained=true", self.seeds)
+
+    def _check_robust_train(self) -> None:
+        """``robust_train``: fields of the robust recipe, and a valid phase-2 scenario."""
+        extra = self.robust_train
+        check(isinstance(extra.get("env", {}), dict), "robust_train.env", "a mapping of scenario fields", extra.get("env"))
+        known = {f.name for f in fields(PHASES["robust"][0])}
+        unknown = sorted(set(extra) - known)
+        check(not unknown, f"robust_train.{unknown[0] if unknown else ''}", "a field of the robust recipe", extra)
+        try:
+            scenario(SimpleNamespace(env=phase2_common(self, 0)["env"]))
+        except ConfigError as err:
+            raise ConfigError(f"robust_train.{err}") from None
 
     def resolved(self, name: str):
         """A field's value, or the preset's when the field is empty / zero (the suite's grid for
@@ -133,7 +152,7 @@ def log(msg: str) -> None:
 def stage_plan(cfg, seeds, given=(), policies: tuple[str, ...] = POLICIES) -> dict[str, float]:
     """Estimated seconds of every stage of :func:`run_seed` over ``seeds`` (the pipeline's ETA);
     ``given``: the policies that are not trained (existing checkpoints)."""
-    budget = cfg.resolved("total_agent_transitions")
+    budget, budget2 = cfg.resolved("total_agent_transitions"), phase2_common(cfg, 0)["total_agent_transitions"]
     horizon = {**PRESETS[cfg.preset]["eval_env"], **cfg.env}.get("horizon", ScenarioConfig.horizon)
     phase2 = [name for name in ("robust", *cfg.resolved("variants")) if name not in given]
     evaluated = [p for p in ("nominal", "robust", *cfg.resolved("variants")) if p in policies]
@@ -141,7 +160,7 @@ def stage_plan(cfg, seeds, given=(), policies: tuple[str, ...] = POLICIES) -> di
     for seed in seeds:
         if "nominal" not in given:
             plan[f"seed{seed}/nominal"] = budget * COST_PER_UNIT["train"]
-        plan.update({f"seed{seed}/{name}": budget * COST_PER_UNIT["robust"] for name in phase2})
+        plan.update({f"seed{seed}/{name}": budget2 * COST_PER_UNIT["robust"] for name in phase2})
         plan[f"seed{seed}/eval"] = (len(evaluated) * cfg.resolved("episodes") * len(cfg.resolved("corruption_probs"))
                                     * horizon * COST_PER_UNIT["episode_s"] * COST_PER_UNIT[f"suite_{cfg.suite}"])
     return plan
@@ -154,6 +173,15 @@ def train_common(cfg, seed: int) -> dict:
             "device": cfg.device, "threads": cfg.threads, "progress": cfg.progress,
             "logger": {"backend": cfg.logger.backend},
             "env": {**cfg.env, **preset["train_env"], **cfg.train_env}, **preset["train"], **cfg.train}
+
+
+def phase2_common(cfg, seed: int) -> dict:
+    """The overrides the phase-2 stages of training seed ``seed`` share: :func:`train_common` with the
+    preset's and the config's ``robust_train`` on top (``env`` merged key by key)."""
+    common = train_common(cfg, seed)
+    for extra in (PRESETS[cfg.preset].get("robust_train", PRESET_DEFAULTS["robust_train"]), cfg.robust_train):
+        common = {**common, **extra, "env": {**common["env"], **extra.get("env", {})}}
+    return common
 
 
 def phase2_jobs(cfg, checkpoints: dict[str, str]) -> dict[str, dict]:
@@ -206,7 +234,7 @@ def run_seed(cfg, root: Path, seed: int, given: dict[str, str] | None = None,
                                       progress=progress))
         checkpoints["nominal"] = records[-1]["result"]["checkpoint"]
     jobs = phase2_jobs(cfg, checkpoints)
-    for name, rec in _phase2_stages(cfg, folder, seed, jobs, common, progress).items():
+    for name, rec in _phase2_stages(cfg, folder, seed, jobs, phase2_common(cfg, seed), progress).items():
         records.append(rec)
         checkpoints[name] = rec["result"]["checkpoint"]
     records.append(evaluation_stage(f"seed{seed}/eval", folder / "eval",
