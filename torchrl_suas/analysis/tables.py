@@ -144,19 +144,21 @@ def pool_seeds(per_seed: dict[int, tuple[list[dict], list[dict]]], suite: list[s
     return table, cells, pooled
 
 
-def _train_seeds(rows: list[dict]) -> set:
-    return {r.get("train_seed") for r in rows}
+def _different_runs(rows: list[dict], ref: list[dict]) -> bool:
+    """Whether two cells hold different training seeds (a baseline, trained by no seed, pairs with any)."""
+    seeds, other = ({r.get("train_seed") for r in x} - {None, ""} for x in (rows, ref))
+    return bool(seeds and other and seeds != other)
 
 
 def improvements(rows: list[dict], reference: str = "nominal", reps: int = 1000) -> list[dict]:
     """P(policy has fewer NMAC events than ``reference``) with its 95% CI, per cell (same R, mode and
     attack; episode ``e`` is the same traffic for both). A cell whose training seeds differ from the
-    reference's is left out: each seed has its own traffic."""
+    reference's is left out: each seed has its own traffic (a baseline such as ``no_control`` pairs with any)."""
     cells = group_by_cell(rows)
     out = []
     for (policy, r, mode, attack), items in cells.items():
         ref = cells.get((reference, r, mode, attack))
-        if policy == reference or ref is None or _train_seeds(items) != _train_seeds(ref):
+        if policy == reference or ref is None or _different_runs(items, ref):
             continue
         x, y = score_matrix(items, "nmac_events"), score_matrix(ref, "nmac_events")
         if x.shape[1] != y.shape[1]:
