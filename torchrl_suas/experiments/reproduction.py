@@ -123,14 +123,14 @@ class ReproduceConfig(RecipeConfig):
                   f"shipped training seeds {shipped} with pretrained=true", self.seeds)
 
     def _check_robust_train(self) -> None:
-        """``robust_train``: fields of the robust recipe, and a valid phase-2 scenario."""
+        """``robust_train``: fields of the robust recipe; its ``env``, valid scenario fields."""
         extra = self.robust_train
         check(isinstance(extra.get("env", {}), dict), "robust_train.env", "a mapping of scenario fields", extra.get("env"))
         known = {f.name for f in fields(PHASES["robust"][0])}
         unknown = sorted(set(extra) - known)
         check(not unknown, f"robust_train.{unknown[0] if unknown else ''}", "a field of the robust recipe", extra)
         try:
-            scenario(SimpleNamespace(env=phase2_common(self, 0)["env"]))
+            scenario(SimpleNamespace(env=extra.get("env", {})))
         except ConfigError as err:
             raise ConfigError(f"robust_train.{err}") from None
 
