@@ -23,7 +23,6 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from types import SimpleNamespace
 from typing import Optional
 
 from torchrl_suas.envs import ScenarioConfig
@@ -31,7 +30,7 @@ from torchrl_suas.evaluation.config import SUITE_EPISODES, SUITE_GRID
 from torchrl_suas.experiments.pipeline import PHASES, POLICIES, VARIANTS, evaluation_stage, training_stage
 from torchrl_suas.pretrained import available, shipped_path
 from torchrl_suas.runs.compose import load_presets
-from torchrl_suas.runs.config import ConfigError, RayConfig, RecipeConfig, check, check_backend, scenario, to_dict
+from torchrl_suas.runs.config import RayConfig, RecipeConfig, check, check_backend, scenario_of, to_dict
 
 __all__ = ["PRESETS", "POLICIES", "SUITE_PROTOCOLS", "ReproduceConfig", "stage_plan", "run_seed", "run_seeds",
            "preset_policies", "shipped_seeds", "shipped_policies", "log", "train_common", "phase2_common", "phase2_jobs",
@@ -129,10 +128,7 @@ class ReproduceConfig(RecipeConfig):
         known = {f.name for f in fields(PHASES["robust"][0])}
         unknown = sorted(set(extra) - known)
         check(not unknown, f"robust_train.{unknown[0] if unknown else ''}", "a field of the robust recipe", extra)
-        try:
-            scenario(SimpleNamespace(env=extra.get("env", {})))
-        except ConfigError as err:
-            raise ConfigError(f"robust_train.{err}") from None
+        scenario_of(extra.get("env", {}), key="robust_train.env")
 
     def resolved(self, name: str):
         """A field's value, or the preset's when the field is empty / zero (the suite's grid for

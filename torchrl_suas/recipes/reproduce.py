@@ -20,7 +20,6 @@ and the stages are :mod:`torchrl_suas.experiments.reproduction`; the report is
 
 from __future__ import annotations
 
-import dataclasses
 import sys
 from pathlib import Path
 
@@ -29,7 +28,7 @@ from torchrl_suas.analysis.tables import pool_seeds, read_episodes_csv, write_cs
 from torchrl_suas.evaluation.suite import SUITES
 from torchrl_suas.experiments import report
 from torchrl_suas.experiments.reproduction import PRESETS, ReproduceConfig, run_seeds, shipped_policies, stage_plan
-from torchrl_suas.runs.config import scenario as make_scenario
+from torchrl_suas.runs.config import scenario_of
 from torchrl_suas.runs.config import to_yaml
 from torchrl_suas.runs.ray_backend import backend_session
 from torchrl_suas.runs.session import owned_run
@@ -67,7 +66,7 @@ def _reproduce(cfg: ReproduceConfig, root: Path) -> dict:
     fig_dir = root / "figures"
     fig_dir.mkdir(exist_ok=True)
     nominal_ckpt, robust_ckpt = evaluated[seeds[0]]["nominal"], evaluated[seeds[0]]["robust"]
-    scenario = make_scenario(dataclasses.replace(cfg, env={**PRESETS[cfg.preset]["eval_env"], **cfg.env}))
+    scenario = scenario_of({**PRESETS[cfg.preset]["eval_env"], **cfg.env})
     figures = {
         "Fig. 1 airspace": report.figure_1(fig_dir / "fig1_airspace.png", scenario),
         "Fig. 3 nominal vs robust": report.figure_3(summary, fig_dir / "fig3_nominal_vs_robust.png"),

@@ -147,17 +147,23 @@ def check(cond: bool, key: str, allowed: str, value) -> None:
 
 def scenario(cfg: RecipeConfig) -> ScenarioConfig:
     """Build the :class:`ScenarioConfig` of ``cfg.env``; unknown fields and bad values are ConfigErrors."""
-    env = dict(cfg.env)
+    return scenario_of(cfg.env)
+
+
+def scenario_of(env: dict, key: str = "env") -> ScenarioConfig:
+    """Build the :class:`ScenarioConfig` of the overrides ``env``; unknown fields and bad values are
+    ConfigErrors naming ``<key>.<field>``."""
+    env = dict(env)
     valid = {f.name for f in dataclasses.fields(ScenarioConfig) if f.name != "network"}
     unknown = sorted(set(env) - valid)
     if unknown:
-        raise ConfigError(f"env.{unknown[0]}: unknown scenario field; valid fields: {', '.join(sorted(valid))}")
+        raise ConfigError(f"{key}.{unknown[0]}: unknown scenario field; valid fields: {', '.join(sorted(valid))}")
     if isinstance(env.get("arrival_rate"), list):
         env["arrival_rate"] = tuple(env["arrival_rate"])
     try:
         return ScenarioConfig(**env)
     except ValueError as err:
-        raise ConfigError(str(err).replace("ScenarioConfig.", "env.")) from None
+        raise ConfigError(str(err).replace("ScenarioConfig.", f"{key}.")) from None
 
 
 def parse_config(schema: type, overrides: list[str] | tuple[str, ...] = (), values: dict | None = None):
