@@ -75,6 +75,8 @@ CASES = [
     ("reproduce", ["preset=tuned", "robust_train.env.lambda_delay=-1"], "robust_train.env.lambda_delay: must be >= 0"),
     ("reproduce", ["robust_train.env.bogus=1"], "robust_train.env.bogus: unknown scenario field"),
     ("reproduce", ["robust_train.banana=1"], "robust_train.banana: must be a field of the robust recipe"),
+    ("reproduce", ["preset=tuned", "pretrained=true", "variants=[inv_only]"],
+     "variants: must be a subset of the preset's shipped variants ['neither'] with pretrained=true"),
 ]
 if not torch.cuda.is_available():
     CASES.append(("train", ["device=cuda"], "CUDA is not available"))

@@ -38,6 +38,11 @@ def test_presets_are_the_documented_values():
         "tuned": {"seeds": [0, 1, 2, 3, 4], "total_agent_transitions": 2_000_000, "episodes": 100,
                   "corruption_probs": PAPER_GRID, "train": {"entropy_coeff": 0.01}, "train_env": {}, "eval_env": {},
                   "variants": ["neither"], "shipped": "_tuned"},
+        "tuned_x4_d005": {"seeds": [0, 1, 2, 3, 4], "total_agent_transitions": 2_000_000, "episodes": 100,
+                          "corruption_probs": PAPER_GRID, "train": {"entropy_coeff": 0.01}, "train_env": {},
+                          "eval_env": {}, "variants": ["neither"],
+                          "robust_train": {"total_agent_transitions": 8_000_000, "env": {"lambda_delay": 0.005}},
+                          "shipped": {"nominal": "_tuned", "robust": "_x4_d005_tuned", "neither": "_x4_d005_tuned"}},
     }
 
 

@@ -86,6 +86,9 @@ def test_robust_train_overrides_the_phase2_stages_only(tmp_path):
     assert (stage.lambda_inv, stage.lambda_anchor, stage.seed) == (0.0, 0.0, 3)
     assert phase2_common(parse_config(ReproduceConfig, ["preset=tuned"]), 0) == train_common(
         parse_config(ReproduceConfig, ["preset=tuned"]), 0)
+    # the preset tuned_x4_d005 is this stage
+    preset = parse_config(ReproduceConfig, ["preset=tuned_x4_d005", "train_env.horizon=900"])
+    assert (train_common(preset, 3), phase2_common(preset, 3)) == (one, two)
 
 
 def test_pipeline_progress_counts_stages_and_drops_skipped_ones(tmp_path):
@@ -247,3 +250,8 @@ def test_the_tuned_preset_beside_the_paper_preset():
     assert preset_policies("tuned") == ("nominal", "robust", "neither")
     assert [_shipped_name("robust", k, "tuned") for k in (0, 3)] == ["robust_tuned", "robust_tuned_seed3"]
     assert parse_config(ReproduceConfig, ["preset=tuned", "variants=[]"]).resolved("variants") == []
+    # tuned_x4_d005: the tuned preset but for its phase-2 stages, and the tuned teachers
+    x4 = {k: v for k, v in PRESETS["tuned_x4_d005"].items() if k not in ("robust_train", "shipped")}
+    assert x4 == {k: v for k, v in PRESETS["tuned"].items() if k != "shipped"}
+    assert [_shipped_name(p, 3, "tuned_x4_d005") for p in preset_policies("tuned_x4_d005")] == [
+        "nominal_tuned_seed3", "robust_x4_d005_tuned_seed3", "neither_x4_d005_tuned_seed3"]

@@ -37,11 +37,12 @@ __all__ = ["PRESETS", "POLICIES", "SUITE_PROTOCOLS", "ReproduceConfig", "stage_p
            "evaluation_args"]
 
 #: The presets (``conf/preset/<name>.yaml``): ``quick`` (a smoke run), ``paper`` (the paper's
-#: budgets and grid) and ``tuned`` (ours: c_H = 0.01, see docs/training-dynamics.md).
+#: budgets and grid), ``tuned`` (ours: c_H = 0.01, see docs/training-dynamics.md) and ``tuned_x4_d005``
+#: (ours: ``tuned`` with phase 2 at 4x the budget and the delay term, see docs/report-tuned.md).
 PRESETS = load_presets()
 #: Defaults of the optional preset keys: the ablation variants trained besides ``robust``, the
-#: suffix of the preset's shipped policy names (``robust`` + ``_tuned`` + ``_seed<k>`` for k > 0) and
-#: the overrides of its phase-2 stages only (on top of ``train``).
+#: suffix of the preset's shipped policy names (``robust`` + ``_tuned`` + ``_seed<k>`` for k > 0; or a
+#: mapping policy -> suffix) and the overrides of its phase-2 stages only (on top of ``train``).
 PRESET_DEFAULTS = {"variants": ["inv_only", "anchor_only", "neither"], "shipped": "", "robust_train": {}}
 #: The evaluation protocols of ``suite=``: evaluate overrides of the sweep stage.
 SUITE_PROTOCOLS = {
@@ -67,7 +68,7 @@ COST_PER_UNIT = {"train": 1 / 12000, "robust": 1 / 6000, "episode_s": 0.065 / 10
 class ReproduceConfig(RecipeConfig):
     """Schema of ``reproduce``. Empty / zero fields take the preset's value.
 
-    preset: quick | paper | tuned. seeds: training seeds. total_agent_transitions: budget per training.
+    preset: quick | paper | tuned | tuned_x4_d005. seeds: training seeds. total_agent_transitions: budget per training.
     episodes, corruption_probs: the evaluation sweep. train: extra overrides of every training stage
     (e.g. ``train.num_envs=32``); robust_train: overrides of the phase-2 stages only (robust and its
     variants), on top of ``train`` and ``train_env``, ``env`` merged key by key (e.g.
@@ -117,6 +118,9 @@ class ReproduceConfig(RecipeConfig):
         if self.pretrained and not self.seeds:
             self.seeds = [0]
         if self.pretrained:
+            trained = preset_policies(self.preset)[2:]
+            check(set(self.resolved("variants")) <= set(trained), "variants",
+                  f"a subset of the preset's shipped variants {list(trained)} with pretrained=true", self.variants)
             shipped = shipped_seeds(self.preset)
             check(set(int(s) for s in self.resolved("seeds")) <= set(shipped), "seeds",
                   f"shipped training seeds {shipped} with pretrained=true", self.seeds)
@@ -263,8 +267,10 @@ def _phase2_stages(cfg, folder: Path, seed: int, jobs: dict, common: dict, progr
 
 
 def _shipped_name(policy: str, seed: int, preset: str = "paper") -> str:
-    """``robust``, ``robust_seed1`` (paper preset); ``robust_tuned``, ``robust_tuned_seed1`` (tuned)."""
-    base = policy + PRESETS[preset].get("shipped", PRESET_DEFAULTS["shipped"])
+    """``robust``, ``robust_seed1`` (paper preset); ``robust_tuned``, ``robust_tuned_seed1`` (tuned);
+    ``nominal_tuned``, ``robust_x4_d005_tuned`` (tuned_x4_d005, whose ``shipped`` maps policy -> suffix)."""
+    suffix = PRESETS[preset].get("shipped", PRESET_DEFAULTS["shipped"])
+    base = policy + (suffix[policy] if isinstance(suffix, dict) else suffix)
     return base if seed == 0 else f"{base}_seed{seed}"
 
 
