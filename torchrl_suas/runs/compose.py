@@ -91,10 +91,13 @@ def sweep_jobs(overrides: list[str] | tuple[str, ...]) -> list[list[str]]:
 
 
 def load_presets() -> dict[str, dict[str, Any]]:
-    """Every ``conf/preset/<name>.yaml``: preset name -> its values."""
-    presets = {}
-    for path in sorted(PRESET_DIR.glob("*.yaml")):
-        node = OmegaConf.load(path)
-        assert isinstance(node, DictConfig), path
-        presets[path.stem] = OmegaConf.to_container(node, resolve=True)
-    return presets
+    """Every ``conf/preset/<name>.yaml``: preset name -> its values. A preset with ``base: <name>``
+    is that preset's values with its own merged on top."""
+    def load(name: str) -> DictConfig:
+        node = OmegaConf.load(PRESET_DIR / f"{name}.yaml")
+        assert isinstance(node, DictConfig), name
+        base = node.pop("base", None)
+        return OmegaConf.merge(load(base), node) if base else node
+
+    return {path.stem: OmegaConf.to_container(load(path.stem), resolve=True)
+            for path in sorted(PRESET_DIR.glob("*.yaml"))}
