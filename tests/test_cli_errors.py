@@ -20,6 +20,9 @@ TINY = ["num_envs=2", "rollout_steps=20", "env.horizon=40", "env.n_slots=8", "en
         "env.arrival_rate=0.3", "epochs=1", "minibatch_size=64", "model.hidden=16", "model.heads=2",
         "progress=false", "threads=1"]
 
+EVAL = ["policies=[no_control]", "corruption_probs=[0]", "episodes=1", "env.horizon=20", "plot=false", "progress=false",
+        "bootstrap_reps=100"]
+
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
@@ -30,12 +33,17 @@ def runs(tmp_path_factory):
     try:
         assert main(["train", f"run_dir={root / 'base'}", *TINY, "max_iterations=4", "checkpoint_every=2"]) == 0
         assert main(["robust", f"run_dir={root / 'rob'}", f"teacher={root / 'base'}", *TINY, "max_iterations=1"]) == 0
+        assert main(["evaluate", f"run_dir={root / 'ev'}", *EVAL]) == 0
     finally:
         os.chdir(cwd)
     (root / "empty.pt").write_bytes(b"")
     (root / "random.pt").write_bytes(torch.Generator().manual_seed(0).initial_seed().to_bytes(8, "little") * 64)
     (root / "text.pt").write_text("not a checkpoint\n")
     (root / "a_file").write_text("x\n")
+    for name, partial in (("ev_cut", ""), ("ev_bad", "not a row\n")):  # sweeps stopped before their first rollout
+        (root / name).mkdir()
+        (root / name / "config.yaml").write_text((root / "ev" / "config.yaml").read_text())
+        (root / name / "episodes.partial.jsonl").write_text(partial)
     return root
 
 
@@ -69,6 +77,13 @@ CASES = [
     ("evaluate", ["policy={root}/base/checkpoints/final.pt", "env.max_intruders=3", "corruption_probs=[0]"],
      "n_intruders"),
     ("evaluate", ["policy=robust", "teacher={root}/text.pt"], "teacher:"),
+    ("evaluate", [*EVAL, "resume={root}/nowhere"], "resume: {root}/nowhere is not the folder of an evaluate run"),
+    ("evaluate", [*EVAL, "resume={root}/ev"], "resume: {root}/ev holds a finished sweep"),
+    ("evaluate", [*EVAL, "episodes=2", "resume={root}/ev_cut"], "config.yaml: episodes: recorded 1, this run has 2"),
+    ("evaluate", [*EVAL, "resume={root}/ev_bad"], "episodes.partial.jsonl line 1 is not an episode row"),
+    ("evaluate", [*EVAL, "run_dir={root}/ev_cut"], "already holds a run (config.yaml, episodes.partial.jsonl...); "
+     "continue it with resume={root}/ev_cut"),
+    ("evaluate", [*EVAL, "resume={root}/ev_cut", "run_dir={root}/other"], "run_dir: a resumed sweep continues in"),
     ("robust", ["teacher={root}/base", "warm_start=true", *TINY, "model.hidden=32"], "warm_start: "),
     ("robust", ["teacher={root}/text.pt", *TINY], "teacher:"),
     ("robust", ["teacher=no_such_policy", *TINY], "teacher:"),
@@ -89,7 +104,7 @@ def test_bad_input_is_one_line_exit_2_and_touches_nothing(runs, tmp_path, monkey
     status = main([recipe, *(a.format(root=runs) for a in args)])
     err = capsys.readouterr().err.strip().splitlines()
     assert status == 2
-    assert len(err) == 1 and fragment in err[0], err
+    assert len(err) == 1 and fragment.format(root=runs) in err[0], err
     assert list(tmp_path.iterdir()) == []  # no run folder (not even outputs/)
     assert _snapshot(runs) == before
 

@@ -223,7 +223,50 @@ def test_sigint_keeps_the_finished_rollouts(tmp_path):
     assert "interrupted; kept the" in err and "of 24 rollouts" in err
     rows = list(csv.DictReader(open(run_dir / "episodes.csv")))
     assert 2 <= len(rows) < 24  # the finished rollouts (one episode each), not the whole sweep
-    assert not partial.exists()
+    assert f"resume={run_dir}" in err and partial.exists()  # kept for resume (tested below)
+
+
+def test_resume_runs_only_the_missing_rollouts_and_writes_the_uninterrupted_outputs(tmp_path, monkeypatch):
+    """A killed sweep leaves its finished rollouts in episodes.partial.jsonl, perhaps a rollout cut
+    while written and a torn last line; ``resume=`` runs the other rollouts only, and every output
+    file is byte for byte the uninterrupted sweep's."""
+    import shutil
+
+    from torchrl_suas.evaluation import sweep
+    from torchrl_suas.evaluation.resume import PARTIAL_EPISODES, in_task_order
+
+    args = ["policies=[nominal,no_control]", "corruption_probs=[0.0,1.0]", "episodes=3", "max_batch=2",
+            "env.horizon=60", "action_modes=[greedy,sampled]", "workers=1", "plot=false", "progress=false",
+            "bootstrap_reps=100"]
+    ref = tmp_path / "ref"
+    cfg = parse_config(EvalConfig, args + [f"run_dir={ref}"])
+    run(cfg)
+    tasks = sweep.sweep_tasks(cfg)
+    assert len(tasks) == 3 * 2 + 3  # nominal: 3 chunks x 2 modes; no_control: 3 chunks once
+    rows = json.loads((ref / "episodes.json").read_text())
+    done, _ = in_task_order(cfg, tasks, rows)
+    assert sorted(done) == list(range(len(tasks)))
+    kept = [done[1], done[4], done[6]]  # as finished by workers, out of order
+    lines = [json.dumps(r) + "\n" for rows_ in kept for r in rows_] + [json.dumps(done[2][0]) + "\n"]
+    calls = []
+    real = sweep.evaluate_chunk
+    monkeypatch.setattr(sweep, "evaluate_chunk", lambda *a, **k: calls.append(a[5]) or real(*a, **k))
+    cut = tmp_path / "cut"
+    for workers in (1, 2):  # the process layout may change
+        shutil.rmtree(cut, ignore_errors=True)
+        cut.mkdir()
+        shutil.copy(ref / "config.yaml", cut / "config.yaml")
+        (cut / PARTIAL_EPISODES).write_text("".join(lines) + json.dumps(done[3][0])[:25])  # + a torn last line
+        with pytest.raises(ConfigError, match="resume: this sweep differs from .*episodes: recorded 3, this run has 4"):
+            parse_config(EvalConfig, args + ["episodes=4", f"resume={cut}"])
+        run(parse_config(EvalConfig, args + [f"resume={cut}", f"workers={workers}"]))
+        for name in ("episodes.csv", "episodes.json", "strongest.csv", "summary.csv", "summary.md", "improvement.csv"):
+            if (ref / name).exists():
+                assert (cut / name).read_bytes() == (ref / name).read_bytes(), (workers, name)
+        assert not (cut / PARTIAL_EPISODES).exists()
+    assert len(calls) == len(tasks) - 3  # serially: the three finished rollouts were not run again
+    with pytest.raises(ConfigError, match="holds a finished sweep"):
+        parse_config(EvalConfig, args + [f"resume={cut}"])
 
 
 def _headline():

@@ -152,6 +152,33 @@ def test_reproduce_from_the_shipped_policies_trains_nothing(tmp_path):
         parse_config(ReproduceConfig, ["preset=paper", "pretrained=true", "seeds=[0,7]"])
 
 
+def test_an_interrupted_evaluation_stage_continues_its_sweep(tmp_path, monkeypatch):
+    """A killed evaluation stage keeps its finished rollouts: the same command resumes the sweep in
+    place (no folder moved aside) and writes the uninterrupted stage's episodes."""
+    from torchrl_suas.evaluation import sweep
+    from torchrl_suas.evaluation.resume import PARTIAL_EPISODES
+
+    cfg = parse_config(ReproduceConfig, ["preset=quick", "pretrained=true", f"run_dir={tmp_path}", "progress=false",
+                                         "episodes=2", "corruption_probs=[0,1]", "variants=[neither]",
+                                         "env.horizon=100"])
+    run(cfg)
+    folder = tmp_path / "seed0" / "eval"
+    episodes = (folder / "episodes.csv").read_bytes()
+    rows = json.loads((folder / "episodes.json").read_text())
+    for path in folder.iterdir():  # as killed mid-sweep: its config and the rows of the rollouts that finished
+        if path.is_file() and path.name != "config.yaml":
+            path.unlink()
+    finished = [r for r in rows if r["policy"] == "nominal" and r["action_mode"] == "greedy"]
+    (folder / PARTIAL_EPISODES).write_text("".join(json.dumps(r) + "\n" for r in finished))
+    calls = []
+    real = sweep.evaluate_chunk
+    monkeypatch.setattr(sweep, "evaluate_chunk", lambda *a, **k: calls.append(a[2]) or real(*a, **k))
+    run(cfg)
+    assert (folder / "episodes.csv").read_bytes() == episodes
+    assert "nominal" not in calls and {"robust", "neither"} <= set(calls)  # only the unfinished rollouts ran
+    assert sorted(p.name for p in folder.parent.iterdir()) == ["eval"]  # nothing moved aside
+
+
 def test_reproduce_from_the_shipped_policies_of_two_seeds(tmp_path):
     from torchrl_suas.experiments.reproduction import shipped_seeds
 

@@ -5,7 +5,8 @@
   protocol's constants (``PAPER_GRID``, ``SUITE_GRID``, the ``episodes.csv`` columns, ...);
 - :mod:`.rollout`: one seeded rollout of a (possibly attacked) airspace under a policy;
 - :mod:`.sweep`: the batched rollouts of a sweep, in worker processes, and its outputs
-  (:func:`~.sweep.run_evaluation`: what ``torchrl-suas evaluate`` does).
+  (:func:`~.sweep.run_evaluation`: what ``torchrl-suas evaluate`` does);
+- :mod:`.resume`: ``resume=<run folder>``, a killed sweep continued from its finished rollouts.
 """
 
 from torchrl_suas.evaluation.suite import SUITES, AttackSpec, parse_suite

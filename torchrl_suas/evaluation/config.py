@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from torchrl_suas.evaluation.resume import check_resume
 from torchrl_suas.evaluation.suite import AttackSpec, legacy_entry, parse_suite
 from torchrl_suas.io.checkpoint import load_checkpoint
 from torchrl_suas.pretrained import info, policy_path, shipped_path
@@ -62,6 +63,7 @@ class EvalConfig(RecipeConfig):
     simulator: str = "airspace"  # airspace | bluesky: BlueSky flies the aircraft, one episode per rollout (max_batch=1)
     backend: str = "local"  # local: worker processes (workers); ray: every rollout chunk a Ray task (ray.*)
     ray: RayConfig = field(default_factory=RayConfig)
+    resume: str = ""  # the run folder of an interrupted sweep: the same command continues it there
 
     def __post_init__(self):
         super().__post_init__()
@@ -115,6 +117,8 @@ class EvalConfig(RecipeConfig):
         duplicate = next((c for c in cells if cells.count(c) > 1), None)
         check(duplicate is None, "policies", "distinct (label, training seed) pairs: a duplicate would count one "
               f"training run twice; {duplicate} appears twice", self.policies)
+        if self.resume:
+            self.run_dir = check_resume(self)
 
     def policy_cells(self) -> list[tuple[str, int | None]]:
         """``(label, training seed)`` of every policy."""
@@ -126,6 +130,11 @@ class EvalConfig(RecipeConfig):
         """The (action mode, attack) cells of every trained policy; a baseline's single rollout
         stands for all of them (it ignores its observation), so only its first cell is run."""
         return [(m, a) for m in self.action_modes for a in self.attacks]
+
+    def task_cells(self, name: str, mode: str, attack: str) -> list[tuple[str, str]]:
+        """The (action mode, attack) cells whose rows one rollout of policy ``name`` gives: its own,
+        or every cell for a baseline."""
+        return self.cells() if name in BASELINES else [(mode, attack)]
 
     def suite(self) -> list[AttackSpec]:
         return parse_suite(self.attacks)

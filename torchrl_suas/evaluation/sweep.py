@@ -13,7 +13,8 @@ The steps, composed by :func:`run_evaluation` (what ``torchrl-suas evaluate`` ru
 
 1. :func:`sweep_tasks`: every batched rollout of the sweep;
 2. :func:`run_sweep`: the per-episode rows of all of them (in worker processes, with a progress bar;
-   ``episodes.partial.jsonl`` holds every finished rollout at once, and Ctrl-C keeps them);
+   ``episodes.partial.jsonl`` holds every finished rollout at once, Ctrl-C keeps them, and
+   ``resume=<run folder>`` runs only the rollouts not in it, :mod:`~torchrl_suas.evaluation.resume`);
 3. :func:`analyse`: the strongest attack per cell, the summary with bootstrap CIs and
    ``completed_fraction``, P(improvement) against ``nominal`` (:mod:`torchrl_suas.analysis`);
 4. :func:`write_outputs`: ``episodes.csv`` / ``.json``, ``strongest.csv``, ``summary.csv`` / ``.md``,
@@ -44,6 +45,7 @@ from torchrl_suas.analysis.tables import improvements, markdown_table, strongest
 from torchrl_suas.envs import AirspaceEnv, NoControlPolicy, RandomPolicy
 from torchrl_suas.envs.metrics import METRIC_NAMES
 from torchrl_suas.evaluation.config import BASELINES, EPISODE_COLUMNS, STRONGEST_COLUMNS, EvalConfig
+from torchrl_suas.evaluation.resume import PARTIAL_EPISODES, finished_rollouts, in_task_order
 from torchrl_suas.evaluation.rollout import PROGRESS_STEPS, rollout
 from torchrl_suas.evaluation.suite import AttackSpec
 from torchrl_suas.models.compact import ActiveAgentsPolicy
@@ -55,10 +57,6 @@ from torchrl_suas.transforms import airspace_spoof_transform
 __all__ = ["PARTIAL_EPISODES", "PROGRESS_STEPS", "Interrupted", "SweepResults", "add_completed_fraction", "analyse",
            "attack_transform", "evaluate_all", "evaluate_chunk", "load_policy", "make_env", "rollout_batch",
            "rollout_chunks", "run_evaluation", "run_sweep", "sweep_tasks", "write_episodes", "write_outputs"]
-
-#: Every finished rollout's rows, at once (survives a kill); removed once ``episodes.csv`` is written.
-PARTIAL_EPISODES = "episodes.partial.jsonl"
-
 
 def load_policy(name: str, env: AirspaceEnv, seed: int):
     """``(policy module, actor-critic or None)`` for a baseline name or a trained checkpoint."""
@@ -122,10 +120,9 @@ def evaluate_chunk(cfg: EvalConfig, name: str, label: str, train_seed, mode: str
     spec = next(s for s in cfg.suite() if s.label == attack)
     metrics = rollout_batch(cfg, name, probs, seed=cfg.eval_seed + start, device=device, spec=spec, mode=mode,
                             on_steps=on_steps)
-    cells = cfg.cells() if name in BASELINES else [(mode, attack)]
     return [{"policy": label, "train_seed": train_seed, "R": r, "action_mode": m, "attack": a, "episode": e,
              **{k: float(v[i]) for k, v in metrics.items()}}
-            for m, a in cells for i, (r, e) in enumerate(chunk)]
+            for m, a in cfg.task_cells(name, mode, attack) for i, (r, e) in enumerate(chunk)]
 
 
 def sweep_tasks(cfg: EvalConfig) -> list[tuple]:
@@ -231,25 +228,33 @@ def write_episodes(run_dir: Path, rows: list[dict]) -> None:
 
 
 def run_sweep(cfg: EvalConfig, tasks: list[tuple], run_dir: Path) -> list[dict]:
-    """The per-episode rows of every task (:func:`evaluate_all` with a progress bar over
-    episode-steps); each finished rollout is appended to :data:`PARTIAL_EPISODES` at once. On
-    Ctrl-C, the finished rollouts' rows go to ``episodes.csv`` and :class:`Interrupted` is raised."""
+    """The per-episode rows of every task, in task order (:func:`evaluate_all` with a progress bar
+    over episode-steps); each finished rollout is appended to :data:`PARTIAL_EPISODES` at once. With
+    ``resume``, the rollouts already there are not run again. On Ctrl-C, the finished rollouts' rows
+    go to ``episodes.csv`` (the partial file stays, for ``resume``) and :class:`Interrupted` is raised."""
     partial = run_dir / PARTIAL_EPISODES
+    done = finished_rollouts(cfg, tasks, run_dir) if cfg.resume else {}
+    before = [row for i in sorted(done) for row in done[i]]
 
     def sink(rows: list[dict]) -> None:
         with partial.open("a") as f:
             f.writelines(json.dumps(r) + "\n" for r in rows)
 
-    total = sum(len(t[-1]) for t in tasks) * cfg.scenario().horizon
+    horizon = cfg.scenario().horizon
+    total = sum(len(t[-1]) for t in tasks) * horizon
+    todo = [task for i, task in enumerate(tasks) if i not in done]
     with tqdm(total=total, desc="evaluate (episode-steps)", unit_scale=True, disable=not cfg.progress) as bar:
+        bar.update(sum(len(tasks[i][-1]) for i in done) * horizon)
         try:
-            return evaluate_all(cfg, tasks, bar, sink)
+            rows = evaluate_all(cfg, todo, bar, sink)
         except Interrupted as stop:
-            write_episodes(run_dir, stop.rows)
-            partial.unlink(missing_ok=True)
-            print(f"evaluate: interrupted; kept the {stop.done} of {stop.total} rollouts that had finished "
-                  f"({len(stop.rows)} episode rows) in {run_dir / 'episodes.csv'}", file=sys.stderr)
+            kept = in_task_order(cfg, tasks, before + stop.rows)[1]
+            write_episodes(run_dir, kept)
+            print(f"evaluate: interrupted; kept the {len(done) + stop.done} of {len(tasks)} rollouts that had finished "
+                  f"({len(kept)} episode rows) in {run_dir / 'episodes.csv'}; continue with the same command and "
+                  f"resume={run_dir}", file=sys.stderr)
             raise
+    return in_task_order(cfg, tasks, before + rows)[1] if done else rows
 
 
 def add_completed_fraction(cfg: EvalConfig, summary: list[dict]) -> None:
@@ -318,7 +323,7 @@ def run_evaluation(cfg: EvalConfig) -> dict:
     """
     # every batched rollout of the sweep (each policy's provenance resolved before the run folder is claimed)
     tasks = sweep_tasks(cfg)
-    with owned_run(cfg, "evaluate") as run_dir:  # claims run_dir, writes config.yaml, seeds torch
+    with owned_run(cfg, "evaluate", continues=bool(cfg.resume)) as run_dir:  # claims run_dir, writes config.yaml, seeds torch
         # per-episode rows: seeded batched rollouts, in worker processes; Ctrl-C keeps the finished ones
         rows = run_sweep(cfg, tasks, run_dir)
         # strongest attack per cell, summary with bootstrap CIs and completed_fraction, P(improvement)

@@ -2,7 +2,8 @@
 
 Every function runs one restartable stage (:func:`torchrl_suas.runs.stages.run_stage`) in its
 own folder and returns the stage record. Training stages resume from the folder's latest checkpoint
-when a previous attempt was interrupted.
+when a previous attempt was interrupted; evaluation stages continue an interrupted sweep (its finished
+rollouts kept).
 """
 
 from __future__ import annotations
@@ -12,9 +13,10 @@ from pathlib import Path
 from typing import Any
 
 from torchrl_suas.evaluation.config import EvalConfig
+from torchrl_suas.evaluation.resume import PARTIAL_EPISODES
 from torchrl_suas.evaluation.sweep import run_evaluation
 from torchrl_suas.io.checkpoint import CheckpointError, load_checkpoint
-from torchrl_suas.runs.config import one_line, parse_config, to_dict
+from torchrl_suas.runs.config import ConfigError, one_line, parse_config, to_dict
 from torchrl_suas.runs.run_folder import holds_run
 from torchrl_suas.runs.stages import run_stage
 from torchrl_suas.training.phases import PHASES
@@ -143,6 +145,19 @@ def _resume_or_start(folder: Path, schema, overrides, cfg, run, log):
     return run(cfg)
 
 
+def _continue_or_replace(folder: Path, overrides: list[str], cfg: EvalConfig, log) -> EvalConfig:
+    """The config of an evaluation stage that has to run: an interrupted sweep of the same config in
+    ``folder`` is resumed (its finished rollouts kept); other content is moved aside (``overwrite``)."""
+    if not holds_run(folder):
+        return cfg
+    if (folder / PARTIAL_EPISODES).is_file():
+        try:
+            return parse_config(EvalConfig, overrides + [f"resume={folder}"])
+        except ConfigError as err:
+            log(f"cannot resume the sweep in {folder}; moving it aside and starting afresh: {one_line(err)}")
+    return parse_config(EvalConfig, overrides + ["overwrite=true"])
+
+
 def evaluation_stage(name: str, folder: Path, policies: dict[str, str], teacher: str, settings: dict[str, Any],
                      common: dict[str, Any], log=print, progress=None) -> dict:
     """Evaluate ``policies`` (label -> checkpoint or baseline name) over the R grid in ``folder``."""
@@ -153,9 +168,7 @@ def evaluation_stage(name: str, folder: Path, policies: dict[str, str], teacher:
     cfg = parse_config(EvalConfig, overrides)
 
     def go():
-        # a stage that has to run again replaces the folder's unfinished or outdated content (moved aside)
-        run_cfg = parse_config(EvalConfig, overrides + ["overwrite=true"]) if holds_run(folder) else cfg
-        out = run_evaluation(run_cfg)
+        out = run_evaluation(_continue_or_replace(folder, overrides, cfg, log))
         return {"summary_csv": str(folder / "summary.csv"), "episodes_csv": str(folder / "episodes.csv"),
                 "command": "torchrl-suas evaluate " + " ".join(overrides), "summary": out["summary"]}
 

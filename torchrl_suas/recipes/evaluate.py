@@ -17,6 +17,9 @@ The protocol of the robust-RL literature is a few keys away:
   that ``simulator=airspace max_batch=1`` gives our simulator (the sim-to-sim cross-check);
 - policies of several training seeds (``policies=[robust,robust_seed1,...]``) are pooled per label
   (``robust``), and the statistics resample training seeds and episodes (:mod:`torchrl_suas.analysis`).
+- ``resume=<run folder>`` continues a sweep that was killed or interrupted: only the rollouts
+  missing from its ``episodes.partial.jsonl`` run, and the outputs are the uninterrupted sweep's
+  (:mod:`torchrl_suas.evaluation.resume`).
 
 Every (R, episode) pair of a sweep is one airspace of a batched rollout (``max_batch`` airspaces per
 rollout), with R set per airspace in :class:`~torchrl_suas.transforms.GPSSpoofTransform`. A rollout's

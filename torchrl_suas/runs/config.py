@@ -206,6 +206,15 @@ def with_added_defaults(recorded: dict[str, Any], schema: type) -> dict[str, Any
     return out
 
 
+def config_differences(recorded: dict[str, Any], cfg, mutable: tuple[str, ...]) -> list[str]:
+    """``key: recorded has ..., this run has ...`` for every top-level field (but those in ``mutable``)
+    where ``recorded`` (with :func:`with_added_defaults`) and ``cfg`` differ: what forbids a resume."""
+    found, current = with_added_defaults(recorded, type(cfg)), to_dict(cfg)
+    return [f"{key}: recorded {found.get(key, '<missing>')!r}, this run has {current.get(key, '<missing>')!r}"
+            for key in sorted(set(found) | set(current))
+            if key not in mutable and found.get(key, "<missing>") != current.get(key, "<missing>")]
+
+
 def save_resolved(cfg, run_dir: Path) -> Path:
     """Write the resolved config to ``<run_dir>/config.yaml`` (every output folder holds one)."""
     path = Path(run_dir) / "config.yaml"

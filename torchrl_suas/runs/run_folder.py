@@ -44,8 +44,13 @@ def holds_run(path: Path) -> bool:
     return Path(path).is_dir() and any(Path(path).iterdir())
 
 
-#: Recipes whose runs continue with ``resume=<run folder>``.
-RESUMABLE = ("train", "robust")
+#: Recipes whose runs continue with ``resume=<run folder>``: a training run, or an evaluation sweep
+#: that has not finished (it still has its ``episodes.partial.jsonl``).
+RESUMABLE = ("train", "robust", "evaluate")
+
+
+def _resumable(path: Path, recipe: str) -> bool:
+    return recipe in RESUMABLE and (recipe != "evaluate" or (path / "episodes.partial.jsonl").is_file())
 
 
 def check_run_dir(run_dir: str, *, continues: bool = False, overwrite: bool = False, recipe: str = "") -> None:
@@ -57,7 +62,7 @@ def check_run_dir(run_dir: str, *, continues: bool = False, overwrite: bool = Fa
         raise RunFolderError(f"run_dir: {path} is a file, not a folder")
     if holds_run(path) and not (continues or overwrite):
         what = ", ".join(sorted(p.name for p in path.iterdir())[:4])
-        hint = f"continue it with resume={path}, " if recipe in RESUMABLE else ""
+        hint = f"continue it with resume={path}, " if _resumable(path, recipe) else ""
         raise RunFolderError(f"run_dir: {path} already holds a run ({what}...); {hint}choose another run_dir, "
                              "or move it aside with overwrite=true")
 

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Sequence
 
 from torchrl_suas.io.checkpoint import CheckpointError, get_rng_state, load_checkpoint, save_checkpoint
 from torchrl_suas.models.loading import MODEL_STATE_KEY, checkpoint_metadata
-from torchrl_suas.runs.config import checkpoint_path, to_dict, with_added_defaults
+from torchrl_suas.runs.config import checkpoint_path, config_differences, to_dict
 from torchrl_suas.runs.run_folder import RunFolderError, check_run_dir
 from torchrl_suas.training.config import TrainConfig
 
@@ -57,15 +57,7 @@ def hook_name(hook: TrainHook, i: int) -> str:
 
 
 def _check_resume_config(found: dict, cfg: TrainConfig, path: Path) -> None:
-    found = with_added_defaults(found, type(cfg))
-    current = to_dict(cfg)
-    problems = []
-    for key in sorted(set(found) | set(current)):
-        if key in RESUME_MUTABLE:
-            continue
-        if found.get(key, "<missing>") != current.get(key, "<missing>"):
-            problems.append(f"{key}: checkpoint has {found.get(key, '<missing>')!r}, this run has "
-                            f"{current.get(key, '<missing>')!r}")
+    problems = config_differences(found, cfg, RESUME_MUTABLE)
     if problems:
         raise CheckpointError(f"{path}: cannot resume, the config differs from the checkpoint's:\n  "
                               + "\n  ".join(problems))
