@@ -323,7 +323,8 @@ def run_evaluation(cfg: EvalConfig) -> dict:
     """
     # every batched rollout of the sweep (each policy's provenance resolved before the run folder is claimed)
     tasks = sweep_tasks(cfg)
-    with owned_run(cfg, "evaluate", continues=bool(cfg.resume)) as run_dir:  # claims run_dir, writes config.yaml, seeds torch
+    # claims run_dir (continued with resume=), writes config.yaml, seeds torch
+    with owned_run(cfg, "evaluate", continues=bool(cfg.resume)) as run_dir:
         # per-episode rows: seeded batched rollouts, in worker processes; Ctrl-C keeps the finished ones
         rows = run_sweep(cfg, tasks, run_dir)
         # strongest attack per cell, summary with bootstrap CIs and completed_fraction, P(improvement)
