@@ -2,7 +2,7 @@
 # Issue 13: the tuned robust stage from the teacher's weights (warm_start=true) with the optional delay term
 # env.lambda_delay=0.005, at the tuned preset's budget (2e6 agent-transitions), code a20240a, one thread, beside other
 # jobs; each from its own shipped tuned stage config (teacher nominal_tuned[_seed<k>]). The seeds in seed<k>/ are the
-# ones trained and evaluated so far.
+# five seeds.
 for K in 0 1 2 3 4; do
   torchrl-suas robust --config-dir <tuned seed K run>/seedK/robust --config-name config warm_start=true \
     env.lambda_delay=0.005 run_dir=wd-seed$K
@@ -19,4 +19,4 @@ done
 # beside the tuned policies and robust_x4_d005, on the seeds evaluated (--seeds: the same training runs on every side):
 python tools/headline.py docs/results/tuned-strongest-100 --add docs/results/robust-x4-d005-strongest-100 \
   --add docs/results/delay-screen-seed2/d005 --add docs/results/robust-warm-d005-strongest-100 --robust warm_d005 \
-  --vs x4_d005 --seeds 0 1 2 3 --per-seed
+  --vs x4_d005 --per-seed
