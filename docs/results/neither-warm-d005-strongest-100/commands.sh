@@ -16,7 +16,9 @@ for K in 0 1 2 3 4; do
     'action_modes=[greedy,sampled]' 'corruption_probs=[0,0.15,0.35,0.5,0.95]' episodes=100 \
     eval_seed=$((20000 + 1000 * K)) workers=2 threads=1 progress=false run_dir=seed$K/eval
 done
+# (seed 0's sweep was killed after 3,000 of its 4,000 episode rows and finished by the same command plus
+# resume=seed0/eval workers=1, code 3fe17a2: the outputs of an uninterrupted sweep, tests/test_evaluate.py)
 # robust_warm_d005 against its neither control, on the seeds both were evaluated on:
 python tools/headline.py docs/results/tuned-strongest-100 \
   --add docs/results/robust-warm-d005-strongest-100 --add docs/results/neither-warm-d005-strongest-100 --robust warm_d005 \
-  --vs neither_warm_d005 --seeds 2 3 --per-seed
+  --vs neither_warm_d005 --seeds 0 1 2 3 --per-seed
