@@ -179,6 +179,29 @@ def test_an_interrupted_evaluation_stage_continues_its_sweep(tmp_path, monkeypat
     assert sorted(p.name for p in folder.parent.iterdir()) == ["eval"]  # nothing moved aside
 
 
+def test_an_evaluation_stage_of_another_config_is_replaced_not_resumed(tmp_path):
+    """A stage folder whose unfinished sweep has another config is moved aside (``overwrite``), with
+    a log line naming the difference; one of the same config is resumed; an empty one runs as is."""
+    from torchrl_suas.evaluation.config import EvalConfig
+    from torchrl_suas.evaluation.resume import PARTIAL_EPISODES
+    from torchrl_suas.experiments.pipeline import _continue_or_replace
+    from torchrl_suas.runs.config import save_resolved
+
+    folder = tmp_path / "eval"
+    overrides = [f"run_dir={folder}", "policies=[no_control]", "corruption_probs=[0]", "episodes=2"]
+    cfg = parse_config(EvalConfig, overrides)
+    assert _continue_or_replace(folder, overrides, cfg, print) is cfg
+    save_resolved(parse_config(EvalConfig, overrides[:-1] + ["episodes=1"]), folder)
+    (folder / PARTIAL_EPISODES).write_text("")
+    logs = []
+    replaced = _continue_or_replace(folder, overrides, cfg, logs.append)
+    assert replaced.overwrite and not replaced.resume
+    assert len(logs) == 1 and "moving it aside" in logs[0] and "episodes: recorded 1, this run has 2" in logs[0]
+    save_resolved(cfg, folder)
+    resumed = _continue_or_replace(folder, overrides, cfg, logs.append)
+    assert resumed.resume == str(folder) and not resumed.overwrite and len(logs) == 1
+
+
 def test_reproduce_from_the_shipped_policies_of_two_seeds(tmp_path):
     from torchrl_suas.experiments.reproduction import shipped_seeds
 
