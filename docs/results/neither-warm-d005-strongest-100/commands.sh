@@ -2,7 +2,7 @@
 # Issue 13: the neither control (lambda_inv = lambda_anchor = 0) of robust_warm_d005: the tuned robust stage from the teacher's weights (warm_start=true) with the optional delay term
 # env.lambda_delay=0.005, at the tuned preset's budget (2e6 agent-transitions), code a20240a, one thread, beside other
 # jobs; each from its own shipped tuned stage config (teacher nominal_tuned[_seed<k>]). The seeds in seed<k>/ are the
-# ones trained and evaluated so far.
+# five seeds.
 for K in 0 1 2 3 4; do
   torchrl-suas robust --config-dir <tuned seed K run>/seedK/robust --config-name config warm_start=true \
     env.lambda_delay=0.005 lambda_inv=0 lambda_anchor=0 run_dir=wn-seed$K
@@ -21,4 +21,4 @@ done
 # robust_warm_d005 against its neither control, on the seeds both were evaluated on:
 python tools/headline.py docs/results/tuned-strongest-100 \
   --add docs/results/robust-warm-d005-strongest-100 --add docs/results/neither-warm-d005-strongest-100 --robust warm_d005 \
-  --vs neither_warm_d005 --seeds 0 1 2 3 --per-seed
+  --vs neither_warm_d005 --per-seed
