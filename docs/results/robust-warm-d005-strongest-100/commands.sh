@@ -19,4 +19,4 @@ done
 # beside the tuned policies and robust_x4_d005, on the seeds evaluated (--seeds: the same training runs on every side):
 python tools/headline.py docs/results/tuned-strongest-100 --add docs/results/robust-x4-d005-strongest-100 \
   --add docs/results/delay-screen-seed2/d005 --add docs/results/robust-warm-d005-strongest-100 --robust warm_d005 \
-  --vs x4_d005 --per-seed
+  --vs x4_d005 --per-seed --figure docs/results/robust-warm-d005-strongest-100/fig_strongest.png
