@@ -20,4 +20,4 @@ done
 # beside the tuned policies and robust_warm_d005 (c_H constant), on the seeds evaluated (--seeds: the same training
 # runs on every side):
 python tools/headline.py docs/results/tuned-strongest-100 --add docs/results/robust-warm-d005-strongest-100 \
-  --add docs/results/robust-warm-d005-lin-strongest-100 --robust warm_d005_lin --vs warm_d005 --seeds 0 --per-seed
+  --add docs/results/robust-warm-d005-lin-strongest-100 --robust warm_d005_lin --vs warm_d005 --seeds 0 1 2 --per-seed
