@@ -207,7 +207,7 @@ def with_added_defaults(recorded: dict[str, Any], schema: type) -> dict[str, Any
 
 
 def config_differences(recorded: dict[str, Any], cfg, mutable: tuple[str, ...]) -> list[str]:
-    """``key: recorded has ..., this run has ...`` for every top-level field (but those in ``mutable``)
+    """``key: recorded ..., this run has ...`` for every top-level field (but those in ``mutable``)
     where ``recorded`` (with :func:`with_added_defaults`) and ``cfg`` differ: what forbids a resume."""
     found, current = with_added_defaults(recorded, type(cfg)), to_dict(cfg)
     return [f"{key}: recorded {found.get(key, '<missing>')!r}, this run has {current.get(key, '<missing>')!r}"
