@@ -20,6 +20,6 @@ done
 # against its neither control, and beside robust_warm_d005 (lambda_inv = 0.01), on the seeds evaluated:
 python tools/headline.py docs/results/tuned-strongest-100 --add docs/results/robust-warm-d005-strongest-100 \
   --add docs/results/neither-warm-d005-strongest-100 --add docs/results/robust-warm-d005-inv01-strongest-100 \
-  --robust warm_d005_inv01 --vs neither_warm_d005 --seeds 0 1 --per-seed
+  --robust warm_d005_inv01 --vs neither_warm_d005 --seeds 0 1 2 3 --per-seed
 python tools/headline.py docs/results/tuned-strongest-100 --add docs/results/robust-warm-d005-strongest-100 \
-  --add docs/results/robust-warm-d005-inv01-strongest-100 --robust warm_d005_inv01 --vs warm_d005 --seeds 0 1
+  --add docs/results/robust-warm-d005-inv01-strongest-100 --robust warm_d005_inv01 --vs warm_d005 --seeds 0 1 2 3
