@@ -24,19 +24,25 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-__all__ = ["CELL", "interval_estimates", "probability_of_improvement", "score_matrix", "strongest", "stratified_bootstrap",
+__all__ = ["CELL", "episode_key", "interval_estimates", "probability_of_improvement", "score_matrix", "strongest", "stratified_bootstrap",
            "check_unique"]
 
 #: The columns that identify one evaluated cell of episodes (besides the training seed).
 CELL = ("policy", "R", "action_mode", "attack")
 
 
+def episode_key(row: dict) -> tuple:
+    """What identifies an episode row: (policy, train_seed, R, action_mode, attack, episode)."""
+    return (row["policy"], row.get("train_seed"), round(float(row["R"]), 6), row["action_mode"], row["attack"],
+            int(row["episode"]))
+
+
 def check_unique(rows: Iterable[dict]) -> None:
-    """Raise ``ValueError`` naming the first (policy, train_seed, R, action_mode, attack, episode)
-    that appears twice: merging duplicate rows would count one training run twice."""
+    """Raise ``ValueError`` naming the first :func:`episode_key` that appears twice: merging
+    duplicate rows would count one training run twice."""
     seen = set()
     for r in rows:
-        key = (r["policy"], r.get("train_seed"), round(float(r["R"]), 6), r["action_mode"], r["attack"], r["episode"])
+        key = episode_key(r)
         if key in seen:
             raise ValueError(f"duplicate evaluation rows for policy={key[0]!r} train_seed={key[1]!r} R={key[2]} "
                              f"action_mode={key[3]} attack={key[4]} episode={key[5]}")

@@ -20,10 +20,11 @@ from pathlib import Path
 
 from omegaconf import OmegaConf
 
+from torchrl_suas.analysis.stats import episode_key
 from torchrl_suas.runs.config import ConfigError, config_differences
 
 __all__ = ["PARTIAL_EPISODES", "RESUME_MUTABLE", "check_resume", "finished_rollouts", "in_task_order",
-           "read_partial", "row_key", "task_keys"]
+           "read_partial", "task_keys"]
 
 #: Every finished rollout's rows, one JSON object per line (survives a kill); removed once ``summary.csv`` is written.
 PARTIAL_EPISODES = "episodes.partial.jsonl"
@@ -31,16 +32,13 @@ PARTIAL_EPISODES = "episodes.partial.jsonl"
 RESUME_MUTABLE = ("run_dir", "resume", "overwrite", "progress", "threads", "workers", "backend", "ray", "plot")
 
 
-def row_key(row: dict) -> tuple:
-    """What identifies an episode row: (policy label, train_seed, R, action_mode, attack, episode)."""
-    return (row["policy"], row["train_seed"], float(row["R"]), row["action_mode"], row["attack"], int(row["episode"]))
-
-
 def task_keys(cfg, task: tuple) -> list[tuple]:
-    """The :func:`row_key` of every row of one sweep task (:func:`~torchrl_suas.evaluation.sweep.sweep_tasks`),
-    in the order :func:`~torchrl_suas.evaluation.sweep.evaluate_chunk` returns them."""
+    """The :func:`~torchrl_suas.analysis.stats.episode_key` of every row of one sweep task
+    (:func:`~torchrl_suas.evaluation.sweep.sweep_tasks`), in the order
+    :func:`~torchrl_suas.evaluation.sweep.evaluate_chunk` returns them."""
     name, label, train_seed, mode, attack, _, chunk = task
-    return [(label, train_seed, float(r), m, a, int(e)) for m, a in cfg.task_cells(name, mode, attack) for r, e in chunk]
+    return [episode_key({"policy": label, "train_seed": train_seed, "R": r, "action_mode": m, "attack": a, "episode": e})
+            for m, a in cfg.task_cells(name, mode, attack) for r, e in chunk]
 
 
 def read_partial(path: Path) -> list[dict]:
@@ -53,7 +51,7 @@ def read_partial(path: Path) -> list[dict]:
     for number, line in enumerate(complete, start=1):
         try:
             row = json.loads(line)
-            row_key(row)
+            episode_key(row)
         except (ValueError, TypeError, KeyError):
             raise ConfigError(f"resume: {path} line {number} is not an episode row") from None
         rows.append(row)
@@ -65,7 +63,7 @@ def in_task_order(cfg, tasks: list[tuple], rows: list[dict]) -> tuple[dict[int, 
     Two different rows with one key are a ValueError."""
     index: dict[tuple, dict] = {}
     for row in rows:
-        key = row_key(row)
+        key = episode_key(row)
         if index.setdefault(key, row) != row:
             raise ValueError(f"two different episode rows for {key}")
     done = {}
