@@ -22,11 +22,11 @@ from __future__ import annotations
 import argparse
 import csv
 import math
-import re
 import sys
 from pathlib import Path
 
 from torchrl_suas.analysis.tables import read_episodes_csv, summarise, write_csv
+from torchrl_suas.io.checkpoint import run_checkpoints
 from torchrl_suas.recipes import evaluate
 from torchrl_suas.runs.config import ConfigError, parse_config
 
@@ -66,22 +66,10 @@ def _at(series: list[tuple[float, float]], step: float, window: int = 5) -> floa
     return sum(values) / len(values) if values else math.nan
 
 
-def checkpoints(run_dir: Path) -> list[tuple[int, Path]]:
-    """``(iteration, path)`` of the periodic checkpoints and the final one, in training order."""
-    from torchrl_suas.io.checkpoint import load_checkpoint
-
-    found = sorted((int(m.group(1)), p) for p in Path(run_dir, "checkpoints").glob("iter_*.pt")
-                   if (m := re.match(r"iter_(\d+)\.pt$", p.name)))
-    final = Path(run_dir, "checkpoints", "final.pt")
-    if final.is_file():
-        found.append((int(load_checkpoint(final)["state"]["counters"]["iteration"]), final))
-    return found
-
-
 def evaluate_checkpoints(label: str, run_dir: Path, out: Path, args) -> list[dict]:
     """Summary rows (one per checkpoint, mode and R) of the run's checkpoints on the evaluation set."""
     folder = out / f"eval-{label}"
-    found = checkpoints(run_dir)
+    found = run_checkpoints(run_dir)
     if not (folder / "episodes.csv").is_file():
         overrides = [f"policies=[{','.join(str(p) for _, p in found)}]",
                      f"labels=[{','.join(f'it{i}' for i, _ in found)}]",

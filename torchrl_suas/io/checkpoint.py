@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import os
 import random
+import re
 import tempfile
 from pathlib import Path
 from typing import Any, Mapping
@@ -31,6 +32,7 @@ __all__ = [
     "CheckpointError",
     "save_checkpoint",
     "load_checkpoint",
+    "run_checkpoints",
     "resolve_checkpoint",
     "check_metadata",
     "load_state_dict_checked",
@@ -149,6 +151,19 @@ def load_checkpoint(
     if expected_metadata is not None:
         check_metadata(payload["metadata"], expected_metadata, path=path)
     return payload
+
+
+def run_checkpoints(run_dir: str | os.PathLike) -> list[tuple[int, Path]]:
+    """``(iteration, path)`` of a run folder's periodic checkpoints (``checkpoints/iter_<n>.pt``) and
+    its final one (``checkpoints/final.pt``, at the iteration its counters record), in training order.
+    A final checkpoint written at a periodic one's iteration holds the same weights and replaces it."""
+    found = sorted((int(m.group(1)), p) for p in Path(run_dir, "checkpoints").glob("iter_*.pt")
+                   if (m := re.match(r"iter_(\d+)\.pt$", p.name)))
+    final = Path(run_dir, "checkpoints", "final.pt")
+    if final.is_file():
+        iteration = int(load_checkpoint(final)["state"]["counters"]["iteration"])
+        found = [(i, p) for i, p in found if i != iteration] + [(iteration, final)]
+    return found
 
 
 def resolve_checkpoint(path: str | os.PathLike) -> Path | None:

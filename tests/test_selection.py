@@ -1,0 +1,140 @@
+"""Checkpoint selection on validation traffic (torchrl_suas.evaluation.selection, tools/select_checkpoint.py)."""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+import math
+from pathlib import Path
+
+import pytest
+import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from torchrl_suas.evaluation import SUITES
+from torchrl_suas.evaluation.selection import candidate_iteration, candidate_label, select, validation_scores
+from torchrl_suas.io.checkpoint import run_checkpoints
+from torchrl_suas.recipes.train import TrainConfig
+from torchrl_suas.recipes.train import run as train_run
+from torchrl_suas.runs.config import parse_config
+
+from tiny import TINY
+
+
+def row(iteration, r, mode, nmac, delay):
+    """One ``strongest.csv`` row as ``csv.DictReader`` gives it (strings)."""
+    return {"policy": candidate_label(iteration), "train_seed": "", "R": str(r), "action_mode": mode,
+            "strongest_attack": "first_order@teacher", "nmac_events": str(nmac), "mean_delay": str(delay),
+            "completed_flights": "10", "min_separation": "100", "episodes": "16"}
+
+
+def table(values):
+    """``{iteration: ((nmac greedy R=0, sampled R=0, greedy R=0.95, sampled R=0.95), (delay greedy, sampled at R=0))}``."""
+    rows = []
+    for it, ((g0, s0, g1, s1), (dg, ds)) in values.items():
+        rows += [row(it, 0.0, "greedy", g0, dg), row(it, 0.0, "sampled", s0, ds),
+                 row(it, 0.95, "greedy", g1, dg + 5), row(it, 0.95, "sampled", s1, ds + 5)]
+    return rows
+
+
+def test_the_score_is_the_mean_strongest_nmac_over_cells_and_the_delay_is_read_at_the_smallest_r():
+    scores = validation_scores(table({12: ((0.0, 0.5, 4.0, 3.5), (10.0, 40.0)),
+                                      24: ((0.25, 0.25, 2.0, 1.5), (-20.0, 70.0))}))
+    assert [s["iteration"] for s in scores] == [12, 24]
+    assert scores[0]["score"] == pytest.approx((0.0 + 0.5 + 4.0 + 3.5) / 4)  # 2.0
+    assert scores[1]["score"] == pytest.approx((0.25 + 0.25 + 2.0 + 1.5) / 4)  # 1.0
+    assert scores[1]["nmac/greedy/R=0.95"] == 2.0 and scores[1]["nmac/sampled/R=0"] == 0.25
+    assert (scores[1]["delay/greedy"], scores[1]["delay/sampled"]) == (-20.0, 70.0)  # R = 0, not R = 0.95
+
+
+def test_the_safest_efficient_candidate_wins():
+    # 24 is the safest (score 1.0) but its sampled delay 70 s > 60 s: 36 (score 1.5) wins over 12 (2.0)
+    scores = validation_scores(table({12: ((0.0, 0.5, 4.0, 3.5), (10.0, 40.0)),
+                                      24: ((0.25, 0.25, 2.0, 1.5), (-20.0, 70.0)),
+                                      36: ((0.0, 0.0, 3.0, 3.0), (60.0, 59.0))}))
+    chosen, fallback = select(scores, max_delay=60.0)
+    assert (chosen["iteration"], fallback) == (36, False)
+    assert select(scores, max_delay=100.0)[0]["iteration"] == 24
+
+
+def test_without_an_efficient_candidate_the_safest_of_all_wins_and_says_so():
+    scores = validation_scores(table({12: ((1.0, 1.0, 5.0, 5.0), (90.0, 80.0)),
+                                      24: ((0.0, 0.0, 2.0, 2.0), (61.0, math.nan))}))
+    assert select(scores, max_delay=60.0) == (scores[1], True)
+
+
+def test_a_nan_delay_is_not_efficient_and_ties_go_to_the_later_iteration():
+    scores = validation_scores(table({12: ((0.0, 0.0, 2.0, 2.0), (0.0, 0.0)),
+                                      24: ((0.0, 0.0, 2.0, 2.0), (0.0, 0.0)),
+                                      36: ((0.0, 0.0, 1.0, 1.0), (0.0, math.nan))}))
+    assert select(scores)[0]["iteration"] == 24
+
+
+def test_candidates_with_different_cells_and_bad_labels_are_refused():
+    rows = table({12: ((0.0, 0.0, 2.0, 2.0), (0.0, 0.0)), 24: ((0.0, 0.0, 2.0, 2.0), (0.0, 0.0))})
+    with pytest.raises(ValueError, match="it24 has cells"):
+        validation_scores(rows[:-1])
+    with pytest.raises(ValueError, match="'nominal' is not a candidate label"):
+        validation_scores([dict(rows[0], policy="nominal")])
+    assert candidate_iteration(candidate_label(83)) == 83
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.tuples(st.lists(st.floats(0, 20), min_size=4, max_size=4), st.floats(-100, 200),
+                          st.floats(-100, 200)), min_size=1, max_size=8))
+def test_the_choice_is_an_eligible_minimum(candidates):
+    """Property: the chosen score is the least among the efficient candidates (or among all when none
+    is efficient), and a later candidate with the same score would have been chosen instead."""
+    values = {12 * (i + 1): (tuple(n), (dg, ds)) for i, (n, dg, ds) in enumerate(candidates)}
+    scores = validation_scores(table(values))
+    chosen, fallback = select(scores, max_delay=60.0)
+    eligible = [s for s in scores if s["delay/greedy"] <= 60 and s["delay/sampled"] <= 60]
+    pool = scores if fallback else eligible
+    assert fallback == (not eligible)
+    assert chosen in pool and chosen["score"] == min(s["score"] for s in pool)
+    assert all(s["score"] > chosen["score"] for s in pool if s["iteration"] > chosen["iteration"])
+
+
+# ------------------------------------------------------------------------------------ the tool
+def _tool():
+    spec = importlib.util.spec_from_file_location("select_checkpoint",
+                                                  Path(__file__).parents[1] / "tools" / "select_checkpoint.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+EVAL = ["env.horizon=40", "env.n_slots=8", "env.min_headway=2", "env.arrival_rate=0.3", "bootstrap_reps=100",
+        "max_batch=4", "device=cpu"]
+
+
+def test_the_tool_evaluates_every_checkpoint_on_validation_traffic_and_prints_the_choice(tmp_path, capsys):
+    run_dir = tmp_path / "nominal"
+    train_run(parse_config(TrainConfig, [f"run_dir={run_dir}", *TINY, "max_iterations=4", "checkpoint_every=2"]))
+    found = run_checkpoints(run_dir)
+    # the final checkpoint, written at the last periodic one's iteration, stands for it
+    assert [(i, p.name) for i, p in found] == [(2, "iter_000002.pt"), (4, "final.pt")]
+    tool = _tool()
+    args = ["--run", str(run_dir), "--teacher", str(run_dir), "--eval-seed", "900", "--episodes", "2",
+            "--corruption-probs", "0", "0.9", "--out", str(tmp_path / "sel"), "--set", *EVAL]
+    assert tool.main(args) == 0
+    printed = capsys.readouterr().out.strip().splitlines()
+    with (tmp_path / "sel" / "selection.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert [int(r["iteration"]) for r in rows] == [2, 4]
+    best = min(rows, key=lambda r: (float(r["score"]), -int(r["iteration"])))
+    efficient = [r for r in rows if float(r["delay/greedy"]) <= 60 and float(r["delay/sampled"]) <= 60]
+    if efficient:
+        best = min(efficient, key=lambda r: (float(r["score"]), -int(r["iteration"])))
+    assert printed[-1] == best["path"]
+    config = yaml.safe_load((tmp_path / "sel" / "validation" / "config.yaml").read_text())
+    assert config["eval_seed"] == 900 and config["attacks"] == list(SUITES["strongest"])
+    # a second call reuses the finished validation sweep; a run with other checkpoints is refused
+    assert tool.main(args) == 0
+    capsys.readouterr()
+    (run_dir / "checkpoints" / "iter_000002.pt").unlink()
+    assert tool.main(args) == 2
+    assert "delete" in capsys.readouterr().err
+    assert tool.main(["--run", str(tmp_path / "missing"), *args[2:]]) == 2
+    assert "has no checkpoints" in capsys.readouterr().err

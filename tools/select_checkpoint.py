@@ -1,0 +1,111 @@
+"""Select a training run's safest checkpoint on validation traffic (``torchrl_suas.evaluation.selection``).
+
+Evaluates every periodic checkpoint and the final one of a ``train`` / ``robust`` run folder with the
+``evaluate`` recipe under the strongest-attack suite, greedy and sampled, on the validation traffic
+``--eval-seed`` (pick one whose airspaces the test sweep never meets: a sweep meets the seeds
+``eval_seed`` to ``eval_seed + len(corruption_probs) * episodes - 1``), then applies the rule of
+``torchrl_suas.evaluation.selection``:
+
+    python tools/select_checkpoint.py --run /work/runs/wv-seed2 --teacher nominal_tuned_seed2 \\
+        --eval-seed 72000 --episodes 16 --corruption-probs 0 0.95 --out /work/runs/sel/wv-seed2
+
+writes ``<out>/validation/`` (the evaluate run folder; an interrupted one is resumed),
+``<out>/selection.csv`` (one row per candidate) and ``<out>/selection.md``, and prints the chosen
+checkpoint's path on its last line. ``--set key=value`` passes further ``evaluate`` overrides.
+Bad input: one line naming the argument or file, exit 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from torchrl_suas.analysis.tables import write_csv
+from torchrl_suas.evaluation.selection import candidate_label, select, validation_scores
+from torchrl_suas.io.checkpoint import CheckpointError, run_checkpoints
+from torchrl_suas.recipes import evaluate
+from torchrl_suas.runs.config import ConfigError, parse_config
+
+
+def validation_overrides(found: list[tuple[int, Path]], folder: Path, args) -> list[str]:
+    """The ``evaluate`` overrides of the validation sweep of the candidates ``found``."""
+    overrides = [f"policies=[{','.join(str(p) for _, p in found)}]",
+                 f"labels=[{','.join(candidate_label(i) for i, _ in found)}]",
+                 f"corruption_probs=[{','.join(str(r) for r in args.corruption_probs)}]",
+                 "attacks=strongest", "action_modes=[greedy,sampled]", f"episodes={args.episodes}",
+                 f"eval_seed={args.eval_seed}", f"teacher={args.teacher}", f"workers={args.workers}",
+                 f"threads={args.threads}", "plot=false", f"progress={str(args.progress).lower()}",
+                 f"run_dir={folder}", *args.set]
+    partial = (folder / "config.yaml").is_file() and not (folder / "strongest.csv").is_file()
+    return overrides + ([f"resume={folder}"] if partial else [])
+
+
+def read_strongest(path: Path) -> list[dict]:
+    import csv
+
+    with path.open() as f:
+        return list(csv.DictReader(f))
+
+
+def selection_table(scores: list[dict], chosen: dict, fallback: bool, max_delay: float) -> str:
+    cells = [k for k in scores[0] if k.startswith(("nmac/", "delay/"))]
+    lines = ["| iteration | score | " + " | ".join(cells) + " | chosen |", "|---|---|" + "---|" * (len(cells) + 1)]
+    for row in scores:
+        mark = "**yes**" if row["iteration"] == chosen["iteration"] else ""
+        lines.append(f"| {row['iteration']} | {row['score']:.3f} | " + " | ".join(f"{row[c]:.2f}" for c in cells)
+                     + f" | {mark} |")
+    note = (f"no candidate had a mean delay <= {max_delay:g} s at the smallest R in every mode: chosen among all"
+            if fallback else f"eligible: mean delay <= {max_delay:g} s at the smallest R in every mode")
+    return "\n".join(lines) + f"\n\nscore: mean over the cells of the strongest attack's NMAC events/episode; {note}\n"
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--run", required=True, type=Path, help="train/robust run folder with checkpoints/")
+    parser.add_argument("--teacher", required=True, help="the teacher of the suite's first_order@teacher attack")
+    parser.add_argument("--eval-seed", required=True, type=int, help="validation traffic (disjoint from the test's)")
+    parser.add_argument("--out", required=True, type=Path)
+    parser.add_argument("--episodes", type=int, default=16)
+    parser.add_argument("--corruption-probs", nargs="+", type=float, default=[0.0, 0.95])
+    parser.add_argument("--max-delay", type=float, default=60.0)
+    parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--progress", action="store_true")
+    parser.add_argument("--set", nargs="*", default=[], help="further evaluate overrides key=value")
+    args = parser.parse_args(argv)
+    try:
+        found = run_checkpoints(args.run)
+    except CheckpointError as err:
+        print(f"--run: {err}", file=sys.stderr)
+        return 2
+    if not found:
+        print(f"--run: {args.run} has no checkpoints/iter_*.pt nor checkpoints/final.pt", file=sys.stderr)
+        return 2
+    folder = args.out / "validation"
+    if not (folder / "strongest.csv").is_file():
+        try:
+            cfg = parse_config(evaluate.EvalConfig, validation_overrides(found, folder, args))
+        except ConfigError as err:
+            print(err, file=sys.stderr)
+            return 2
+        evaluate.run(cfg)
+    scores = validation_scores(read_strongest(folder / "strongest.csv"))
+    if [row["iteration"] for row in scores] != [i for i, _ in found]:
+        print(f"{folder / 'strongest.csv'}: evaluated iterations {[row['iteration'] for row in scores]}, the run has "
+              f"{[i for i, _ in found]}: delete {folder} to evaluate them again", file=sys.stderr)
+        return 2
+    chosen, fallback = select(scores, args.max_delay)
+    paths = dict(found)
+    for row in scores:
+        row["path"] = str(paths[row["iteration"]])
+    write_csv(args.out / "selection.csv", scores)
+    table = selection_table(scores, chosen, fallback, args.max_delay)
+    (args.out / "selection.md").write_text(f"run: {args.run}\neval_seed: {args.eval_seed}\n\n{table}")
+    print(table)
+    print(paths[chosen["iteration"]])
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,85 @@
+"""Checkpoint selection on validation traffic: the safest checkpoint of one training run.
+
+A run's last iterate is one point of a trajectory whose safety under attack changes from checkpoint
+to checkpoint (``docs/training-dynamics.md``). :func:`select` picks, among a run's periodic
+checkpoints and its final one (:func:`~torchrl_suas.io.checkpoint.run_checkpoints`), the one with
+the fewest NMAC events under the strongest attack on *validation* traffic: an ``eval_seed`` whose
+airspaces the test sweep never meets, so that the test sweep of the chosen checkpoint stays an
+unbiased estimate of its safety. ``tools/select_checkpoint.py`` runs the validation sweep (the
+``evaluate`` recipe, ``attacks=strongest``) and applies the rule.
+
+The rule, on the sweep's ``strongest.csv`` rows (one per candidate, R and action mode; candidates
+labelled ``it<iteration>``):
+
+1. score(c) = mean over the validation cells (R, action mode) of the strongest attack's mean NMAC
+   events per episode;
+2. c is *eligible* if its mean delay per completed flight at the smallest validation R is at most
+   ``max_delay`` seconds in every action mode (the efficiency target of issue 13: 60 s). If no
+   candidate is eligible, every candidate is, and the result says so (``fallback``);
+3. the eligible candidate with the lowest score wins; ties go to the later iteration.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+__all__ = ["candidate_label", "candidate_iteration", "validation_scores", "select"]
+
+
+def candidate_label(iteration: int) -> str:
+    """The ``labels=`` entry of the checkpoint written at ``iteration`` in a validation sweep."""
+    return f"it{iteration}"
+
+
+def candidate_iteration(label: str) -> int:
+    """Inverse of :func:`candidate_label`."""
+    if not (label.startswith("it") and label[2:].isdigit()):
+        raise ValueError(f"{label!r} is not a candidate label it<iteration>")
+    return int(label[2:])
+
+
+def validation_scores(strongest: Sequence[dict]) -> list[dict]:
+    """One row per candidate, in iteration order: ``iteration``, ``score`` (step 1),
+    ``nmac/<mode>/R=<R>`` for every cell, ``delay/<mode>`` at the smallest R and ``cells``.
+
+    Every candidate must have the same cells (a sweep with missing cells is refused)."""
+    by_candidate: dict[int, dict[tuple[float, str], dict]] = {}
+    for row in strongest:
+        cell = (float(row["R"]), str(row["action_mode"]))
+        by_candidate.setdefault(candidate_iteration(str(row["policy"])), {})[cell] = row
+    if not by_candidate:
+        raise ValueError("no validation rows")
+    cells = sorted(next(iter(by_candidate.values())))
+    r_min = cells[0][0]
+    out = []
+    for iteration in sorted(by_candidate):
+        rows = by_candidate[iteration]
+        if sorted(rows) != cells:
+            raise ValueError(f"candidate {candidate_label(iteration)} has cells {sorted(rows)}, the others {cells}")
+        entry = {"iteration": iteration, "cells": len(cells),
+                 "score": sum(float(rows[c]["nmac_events"]) for c in cells) / len(cells)}
+        for r, mode in cells:
+            entry[f"nmac/{mode}/R={r:g}"] = float(rows[(r, mode)]["nmac_events"])
+        for r, mode in cells:
+            if r == r_min:
+                entry[f"delay/{mode}"] = float(rows[(r, mode)]["mean_delay"])
+        out.append(entry)
+    return out
+
+
+def select(scores: Sequence[dict], max_delay: float = 60.0) -> tuple[dict, bool]:
+    """``(the chosen row of validation_scores, fallback)``: the rule of the module docstring.
+
+    A NaN delay (no completed flight at the smallest R) is not eligible."""
+    if not scores:
+        raise ValueError("no candidates")
+
+    def efficient(row: dict) -> bool:
+        delays = [v for k, v in row.items() if k.startswith("delay/")]
+        return all(not math.isnan(d) and d <= max_delay for d in delays)
+
+    eligible = [row for row in scores if efficient(row)]
+    fallback = not eligible
+    pool = list(scores) if fallback else eligible
+    return min(pool, key=lambda row: (row["score"], -row["iteration"])), fallback
