@@ -14,7 +14,8 @@ from hypothesis import strategies as st
 
 from torchrl_suas.evaluation import SUITES
 from torchrl_suas.evaluation.selection import candidate_iteration, candidate_label, select, validation_scores
-from torchrl_suas.io.checkpoint import run_checkpoints
+from torchrl_suas.io.checkpoint import load_checkpoint, run_checkpoints
+from torchrl_suas.io.logs import training_log_summary
 from torchrl_suas.recipes.train import TrainConfig
 from torchrl_suas.recipes.train import run as train_run
 from torchrl_suas.runs.config import parse_config
@@ -115,6 +116,10 @@ def test_the_tool_evaluates_every_checkpoint_on_validation_traffic_and_prints_th
     found = run_checkpoints(run_dir)
     # the final checkpoint, written at the last periodic one's iteration, stands for it
     assert [(i, p.name) for i, p in found] == [(2, "iter_000002.pt"), (4, "final.pt")]
+    # a periodic checkpoint's log summary (what ship_policy.py records) stops at its step
+    step = load_checkpoint(found[0][1])["state"]["counters"]["agent_transitions"]
+    assert training_log_summary(run_dir, up_to=step)["train/iteration"] == (1 + 2) / 2
+    assert training_log_summary(run_dir)["train/iteration"] == (1 + 2 + 3 + 4) / 4
     tool = _tool()
     args = ["--run", str(run_dir), "--teacher", str(run_dir), "--eval-seed", "900", "--episodes", "2",
             "--corruption-probs", "0", "0.9", "--out", str(tmp_path / "sel"), "--set", *EVAL]

@@ -41,7 +41,8 @@ def export_policy(checkpoint: str | Path, name: str, command: str, extra: dict |
     record = {"name": name, "source_checkpoint": str(checkpoint), "command": command,
               "recipe": payload["metadata"].get("recipe"), "config": state.get("config"),
               "counters": state.get("counters"),
-              "training_log_summary": training_log_summary(Path(checkpoint).resolve().parent.parent),
+              "training_log_summary": training_log_summary(Path(checkpoint).resolve().parent.parent,
+                                                           up_to=state["counters"]["agent_transitions"]),
               "reference_greedy_actions": greedy_actions(model, batch),
               **(extra or {})}
     (PRETRAINED_DIR / f"{name}.json").write_text(json.dumps(record, indent=1, default=str))
