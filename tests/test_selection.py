@@ -12,7 +12,6 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from torchrl_suas.evaluation import SUITES
 from torchrl_suas.evaluation.selection import candidate_iteration, candidate_label, select, validation_scores
 from torchrl_suas.io.checkpoint import load_checkpoint, run_checkpoints
 from torchrl_suas.io.logs import training_log_summary
@@ -122,7 +121,8 @@ def test_the_tool_evaluates_every_checkpoint_on_validation_traffic_and_prints_th
     assert training_log_summary(run_dir)["train/iteration"] == (1 + 2 + 3 + 4) / 4
     tool = _tool()
     args = ["--run", str(run_dir), "--teacher", str(run_dir), "--eval-seed", "900", "--episodes", "2",
-            "--corruption-probs", "0", "0.9", "--out", str(tmp_path / "sel"), "--set", *EVAL]
+            "--corruption-probs", "0", "0.9", "--attacks", "[first_order@teacher,pgd@policy_critic]",
+            "--out", str(tmp_path / "sel"), "--set", *EVAL]
     assert tool.main(args) == 0
     printed = capsys.readouterr().out.strip().splitlines()
     with (tmp_path / "sel" / "selection.csv").open() as f:
@@ -134,7 +134,7 @@ def test_the_tool_evaluates_every_checkpoint_on_validation_traffic_and_prints_th
         best = min(efficient, key=lambda r: (float(r["score"]), -int(r["iteration"])))
     assert printed[-1] == best["path"]
     config = yaml.safe_load((tmp_path / "sel" / "validation" / "config.yaml").read_text())
-    assert config["eval_seed"] == 900 and config["attacks"] == list(SUITES["strongest"])
+    assert config["eval_seed"] == 900 and config["attacks"] == ["first_order@teacher", "pgd@policy_critic"]
     # a second call reuses the finished validation sweep; a run with other checkpoints is refused
     assert tool.main(args) == 0
     capsys.readouterr()

@@ -1,7 +1,8 @@
 """Select a training run's safest checkpoint on validation traffic (``torchrl_suas.evaluation.selection``).
 
 Evaluates every periodic checkpoint and the final one of a ``train`` / ``robust`` run folder with the
-``evaluate`` recipe under the strongest-attack suite, greedy and sampled, on the validation traffic
+``evaluate`` recipe under an attack suite (``--attacks``, default the strongest-attack suite; the score
+takes the strongest of its attacks per cell), greedy and sampled, on the validation traffic
 ``--eval-seed`` (pick one whose airspaces the test sweep never meets: a sweep meets the seeds
 ``eval_seed`` to ``eval_seed + len(corruption_probs) * episodes - 1``), then applies the rule of
 ``torchrl_suas.evaluation.selection``:
@@ -33,7 +34,7 @@ def validation_overrides(found: list[tuple[int, Path]], folder: Path, args) -> l
     overrides = [f"policies=[{','.join(str(p) for _, p in found)}]",
                  f"labels=[{','.join(candidate_label(i) for i, _ in found)}]",
                  f"corruption_probs=[{','.join(str(r) for r in args.corruption_probs)}]",
-                 "attacks=strongest", "action_modes=[greedy,sampled]", f"episodes={args.episodes}",
+                 f"attacks={args.attacks}", "action_modes=[greedy,sampled]", f"episodes={args.episodes}",
                  f"eval_seed={args.eval_seed}", f"teacher={args.teacher}", f"workers={args.workers}",
                  f"threads={args.threads}", "plot=false", f"progress={str(args.progress).lower()}",
                  f"run_dir={folder}", *args.set]
@@ -68,6 +69,8 @@ def main(argv=None) -> int:
     parser.add_argument("--out", required=True, type=Path)
     parser.add_argument("--episodes", type=int, default=16)
     parser.add_argument("--corruption-probs", nargs="+", type=float, default=[0.0, 0.95])
+    parser.add_argument("--attacks", default="strongest",
+                        help="the validation suite (an evaluate attacks= value); the score takes the strongest of it")
     parser.add_argument("--max-delay", type=float, default=60.0)
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--threads", type=int, default=1)
