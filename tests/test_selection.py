@@ -97,9 +97,8 @@ def test_the_choice_is_an_eligible_minimum(candidates):
 
 
 # ------------------------------------------------------------------------------------ the tool
-def _tool():
-    spec = importlib.util.spec_from_file_location("select_checkpoint",
-                                                  Path(__file__).parents[1] / "tools" / "select_checkpoint.py")
+def _tool(name="select_checkpoint"):
+    spec = importlib.util.spec_from_file_location(name, Path(__file__).parents[1] / "tools" / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
@@ -135,6 +134,12 @@ def test_the_tool_evaluates_every_checkpoint_on_validation_traffic_and_prints_th
     assert printed[-1] == best["path"]
     config = yaml.safe_load((tmp_path / "sel" / "validation" / "config.yaml").read_text())
     assert config["eval_seed"] == 900 and config["attacks"] == ["first_order@teacher", "pgd@policy_critic"]
+    curves = _tool("selection_curves")
+    assert curves.chosen_iteration(tmp_path / "sel", 60.0) == int(best["iteration"])
+    assert curves.main(["--out", str(tmp_path / "fig.png"), f"seed0={tmp_path / 'sel'}"]) == 0
+    assert (tmp_path / "fig.png").stat().st_size > 0
+    assert curves.main(["--out", str(tmp_path / "fig2.png"), f"seed0={tmp_path}"]) == 2
+    assert "no validation/summary.csv" in capsys.readouterr().err
     # a second call reuses the finished validation sweep; a run with other checkpoints is refused
     assert tool.main(args) == 0
     capsys.readouterr()
