@@ -135,7 +135,7 @@ def test_the_tool_evaluates_every_checkpoint_on_validation_traffic_and_prints_th
     config = yaml.safe_load((tmp_path / "sel" / "validation" / "config.yaml").read_text())
     assert config["eval_seed"] == 900 and config["attacks"] == ["first_order@teacher", "pgd@policy_critic"]
     curves = _tool("selection_curves")
-    assert curves.chosen_iteration(tmp_path / "sel", 60.0) == int(best["iteration"])
+    assert curves.chosen_iteration(tmp_path / "sel") == int(best["iteration"])
     assert curves.main(["--out", str(tmp_path / "fig.png"), f"seed0={tmp_path / 'sel'}"]) == 0
     assert (tmp_path / "fig.png").stat().st_size > 0
     assert curves.main(["--out", str(tmp_path / "fig2.png"), f"seed0={tmp_path}"]) == 2

@@ -11,7 +11,7 @@ takes the strongest of its attacks per cell), greedy and sampled, on the validat
         --eval-seed 72000 --episodes 16 --corruption-probs 0 0.95 --out /work/runs/sel/wv-seed2
 
 writes ``<out>/validation/`` (the evaluate run folder; an interrupted one is resumed),
-``<out>/selection.csv`` (one row per candidate) and ``<out>/selection.md``, and prints the chosen
+``<out>/selection.csv`` (one row per candidate; ``chosen`` marks the choice) and ``<out>/selection.md``, and prints the chosen
 checkpoint's path on its last line. ``--set key=value`` passes further ``evaluate`` overrides.
 Bad input: one line naming the argument or file, exit 2.
 """
@@ -22,7 +22,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from torchrl_suas.analysis.tables import write_csv
+from torchrl_suas.analysis.tables import read_results_csv, write_csv
 from torchrl_suas.evaluation.selection import candidate_label, select, validation_scores
 from torchrl_suas.io.checkpoint import CheckpointError, run_checkpoints
 from torchrl_suas.recipes import evaluate
@@ -40,13 +40,6 @@ def validation_overrides(found: list[tuple[int, Path]], folder: Path, args) -> l
                  f"run_dir={folder}", *args.set]
     partial = (folder / "config.yaml").is_file() and not (folder / "strongest.csv").is_file()
     return overrides + ([f"resume={folder}"] if partial else [])
-
-
-def read_strongest(path: Path) -> list[dict]:
-    import csv
-
-    with path.open() as f:
-        return list(csv.DictReader(f))
 
 
 def selection_table(scores: list[dict], chosen: dict, fallback: bool, max_delay: float) -> str:
@@ -93,7 +86,7 @@ def main(argv=None) -> int:
             print(err, file=sys.stderr)
             return 2
         evaluate.run(cfg)
-    scores = validation_scores(read_strongest(folder / "strongest.csv"))
+    scores = validation_scores(read_results_csv(folder / "strongest.csv"))
     if [row["iteration"] for row in scores] != [i for i, _ in found]:
         print(f"{folder / 'strongest.csv'}: evaluated iterations {[row['iteration'] for row in scores]}, the run has "
               f"{[i for i, _ in found]}: delete {folder} to evaluate them again", file=sys.stderr)
@@ -101,7 +94,7 @@ def main(argv=None) -> int:
     chosen, fallback = select(scores, args.max_delay)
     paths = dict(found)
     for row in scores:
-        row["path"] = str(paths[row["iteration"]])
+        row.update(chosen=int(row is chosen), path=str(paths[row["iteration"]]))
     write_csv(args.out / "selection.csv", scores)
     table = selection_table(scores, chosen, fallback, args.max_delay)
     (args.out / "selection.md").write_text(f"run: {args.run}\neval_seed: {args.eval_seed}\n\n{table}")

@@ -5,8 +5,8 @@
 
 One panel per validation R; per run, the strongest attack's mean NMAC events per episode of every
 checkpoint (greedy solid, sampled dashed; bands: 95% bootstrap CIs over the validation episodes, from
-``<dir>/validation/summary.csv``) and a marker on the chosen checkpoint (``<dir>/selection.csv`` and
-the path printed last). Bad input: one line naming the argument or file, exit 2.
+``<dir>/validation/summary.csv``) and a marker on the chosen checkpoint (the ``chosen`` row of
+``<dir>/selection.csv``). Bad input: one line naming the argument or file, exit 2.
 """
 
 from __future__ import annotations
@@ -16,40 +16,32 @@ import csv
 import sys
 from pathlib import Path
 
-from torchrl_suas.evaluation.selection import candidate_iteration, select
-
-
-def read_csv(path: Path) -> list[dict]:
-    with path.open() as f:
-        return list(csv.DictReader(f))
+from torchrl_suas.analysis.tables import read_results_csv
+from torchrl_suas.evaluation.selection import candidate_iteration
 
 
 def curves(folder: Path) -> dict[tuple[float, str], list[tuple[int, float, float, float]]]:
     """``{(R, mode): [(iteration, mean, ci_lo, ci_hi), ...]}`` of the strongest attack."""
     out: dict = {}
-    for row in read_csv(folder / "validation" / "summary.csv"):
+    for row in read_results_csv(folder / "validation" / "summary.csv"):
         if row["attack"] != "strongest":
             continue
         out.setdefault((float(row["R"]), row["action_mode"]), []).append(
-            (candidate_iteration(row["policy"]), float(row["nmac_events_mean"]),
-             float(row["nmac_events_ci_lo"]), float(row["nmac_events_ci_hi"])))
+            (candidate_iteration(row["policy"]), row["nmac_events_mean"], row["nmac_events_ci_lo"],
+             row["nmac_events_ci_hi"]))
     return {k: sorted(v) for k, v in out.items()}
 
 
-def chosen_iteration(folder: Path, max_delay: float) -> int:
-    scores = []
-    for row in read_csv(folder / "selection.csv"):
-        entry = {k: float(v) for k, v in row.items() if k != "path"}
-        entry["iteration"] = int(entry["iteration"])
-        scores.append(entry)
-    return select(scores, max_delay)[0]["iteration"]
+def chosen_iteration(folder: Path) -> int:
+    """The iteration ``select_checkpoint.py`` chose (the ``chosen`` row of ``selection.csv``)."""
+    with (folder / "selection.csv").open() as f:
+        return next(int(row["iteration"]) for row in csv.DictReader(f) if row["chosen"] == "1")
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("runs", nargs="+", help="label=<select_checkpoint.py --out folder>")
     parser.add_argument("--out", required=True, type=Path)
-    parser.add_argument("--max-delay", type=float, default=60.0)
     args = parser.parse_args(argv)
     runs = []
     for item in args.runs:
@@ -65,7 +57,7 @@ def main(argv=None) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    data = [(label, curves(folder), chosen_iteration(folder, args.max_delay)) for label, folder in runs]
+    data = [(label, curves(folder), chosen_iteration(folder)) for label, folder in runs]
     probs = sorted({r for _, c, _ in data for r, _ in c})
     fig, axes = plt.subplots(1, len(probs), figsize=(6 * len(probs), 4.5), squeeze=False)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
