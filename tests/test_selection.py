@@ -15,6 +15,7 @@ from hypothesis import strategies as st
 from torchrl_suas.evaluation.selection import candidate_iteration, candidate_label, select, validation_scores
 from torchrl_suas.io.checkpoint import load_checkpoint, run_checkpoints
 from torchrl_suas.io.logs import training_log_summary
+from torchrl_suas.pretrained import training_log
 from torchrl_suas.recipes.train import TrainConfig
 from torchrl_suas.recipes.train import run as train_run
 from torchrl_suas.runs.config import parse_config
@@ -118,6 +119,7 @@ def test_the_tool_evaluates_every_checkpoint_on_validation_traffic_and_prints_th
     step = load_checkpoint(found[0][1])["state"]["counters"]["agent_transitions"]
     assert training_log_summary(run_dir, up_to=step)["train/iteration"] == (1 + 2) / 2
     assert training_log_summary(run_dir)["train/iteration"] == (1 + 2 + 3 + 4) / 4
+    assert training_log(found[0][1])["train/iteration"] == 1.5  # a report's view of that checkpoint
     tool = _tool()
     args = ["--run", str(run_dir), "--teacher", str(run_dir), "--eval-seed", "900", "--episodes", "2",
             "--corruption-probs", "0", "0.9", "--attacks", "[first_order@teacher,pgd@policy_critic]",

@@ -29,7 +29,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from torchrl_suas.envs import AirspaceEnv, NoControlPolicy, ScenarioConfig
 from torchrl_suas.envs.keys import ACTION_KEY, AGENTS, INTRUDER_MASK_KEY, MASK_KEY, OBS_KEY
-from torchrl_suas.io.checkpoint import resolve_checkpoint
+from torchrl_suas.io.checkpoint import load_checkpoint, resolve_checkpoint
 from torchrl_suas.models.actor_critic import SUASActorCritic
 from torchrl_suas.models.loading import load_actor_critic
 from torchrl_suas.io.logs import training_log_summary
@@ -75,11 +75,15 @@ def shipped_name(checkpoint: str | Path) -> str | None:
 def training_log(checkpoint: str | Path) -> dict[str, float]:
     """The end-of-training log summary (:func:`~torchrl_suas.io.logs.training_log_summary`) of the run
     that made ``checkpoint``: from ``<name>.json`` for a shipped policy, else from the CSV logs of its
-    run folder (``<run>/checkpoints/<file>.pt``); empty if neither has one."""
+    run folder (``<run>/checkpoints/<file>.pt``, up to the checkpoint's step when the file is there);
+    empty if neither has one."""
     name = shipped_name(checkpoint)
     if name is not None:
         return info(name).get("training_log_summary", {})
-    return training_log_summary(Path(checkpoint).resolve().parent.parent)
+    path = Path(checkpoint)
+    counters = load_checkpoint(path)["state"].get("counters", {}) if path.is_file() else {}
+    up_to = counters.get("agent_transitions")
+    return training_log_summary(path.resolve().parent.parent, up_to=up_to)
 
 
 def load(name: str, env=None, device=None) -> SUASActorCritic:
