@@ -9,7 +9,7 @@ inner step) two ways in one process:
   ``m`` intruder slots and masks the absent ones out of the attention;
 - *present rows*: the default path, which gathers the present intruder rows (``nonzero``) first.
 
-It checks that both give the same embedding and gradient, and prints the share of intruder slots
+It checks that both give the same embedding (and reports the gradient difference, float32 rounding), and prints the share of intruder slots
 that hold an intruder. Last line: ``ratio=<every row / present rows>``.
 
 Usage: ``python bench/encoder_rows.py [--airspaces 64] [--warmup 500] [--repeats 30] [--policy robust_tuned]``.
@@ -66,12 +66,14 @@ def main() -> None:
     with mock.patch.object(attention, "static_shapes", lambda: True):
         dense = step()
         dense_s = median_cpu()
-    same = torch.equal(packed[0], dense[0]) and torch.equal(packed[1], dense[1])
+    same = torch.equal(packed[0], dense[0])
+    grad_diff = float((packed[1] - dense[1]).abs().max())
     share = float(mask[:, 1:].float().mean())
     print(f"{args.policy} encoder, {obs.shape[0]} active aircraft of {args.airspaces} airspaces after {args.warmup} "
           f"steps, {share:.1%} of the {mask.shape[1] - 1} intruder slots present; one thread, median CPU ms per "
           f"forward + input-gradient backward: every row {1e3 * dense_s:.2f}, present rows {1e3 * packed_s:.2f}; "
-          f"identical embedding and gradient: {same}")
+          f"identical embedding: {same}; largest gradient difference {grad_diff:.1e} "
+          f"(float32 rounding: the two backward passes sum in different orders)")
     print(f"ratio={dense_s / packed_s:.2f}")
 
 

@@ -223,8 +223,11 @@ def test_attention_packed_keys_equal_dense_keys():
 
 
 def test_encoder_gathers_present_rows_as_the_static_shape_path(ac, monkeypatch):
-    """The encoder on the present intruder rows only (the default) gives the same embedding and
-    input gradient as the static-shape path that encodes every row (torch.export, vmap)."""
+    """The encoder on the present intruder rows only (the default) gives the same embedding, bit for
+    bit, and the same input gradient up to float32 rounding as the static-shape path that encodes
+    every row (torch.export, vmap). The two backward passes sum the gradient in different orders, so
+    its last bits may differ with the CPU's kernels (on an AVX2 machine: 49 of 1,080 entries, by at
+    most 1.9e-9 against entries up to 0.45)."""
     import torchrl_suas.models.attention as attention
 
     obs, mask = random_observation((6, 5), generator=torch.Generator().manual_seed(9))
@@ -240,7 +243,8 @@ def test_encoder_gathers_present_rows_as_the_static_shape_path(ac, monkeypatch):
     monkeypatch.setattr(attention, "static_shapes", lambda: True)
     dense = embedding_and_grad()
     assert 0 < int(mask[..., 1:].sum()) < mask[..., 1:].numel()
-    assert torch.equal(packed[0], dense[0]) and torch.equal(packed[1], dense[1])
+    assert torch.equal(packed[0], dense[0])
+    torch.testing.assert_close(packed[1], dense[1], rtol=1.3e-6, atol=1e-8)
     assert torch.equal(packed[1][~mask], torch.zeros_like(packed[1][~mask]))  # padded rows: no gradient
 
 
