@@ -10,7 +10,8 @@ inner step) two ways in one process:
 - *present rows*: the default path, which gathers the present intruder rows (``nonzero``) first.
 
 It checks that both give the same embedding, reports the largest gradient difference (float32
-rounding) and prints the share of intruder slots that hold an intruder. Last line: ``ratio=<every row / present rows>``.
+rounding) and prints the share of intruder slots that hold an intruder. Last line:
+``ratio=<every row / present rows>``.
 
 Usage: ``python bench/encoder_rows.py [--airspaces 64] [--warmup 500] [--repeats 30] [--policy robust_tuned]``.
 """

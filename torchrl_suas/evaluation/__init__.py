@@ -6,7 +6,9 @@
 - :mod:`.rollout`: one seeded rollout of a (possibly attacked) airspace under a policy;
 - :mod:`.sweep`: the batched rollouts of a sweep, in worker processes, and its outputs
   (:func:`~.sweep.run_evaluation`: what ``torchrl-suas evaluate`` does);
-- :mod:`.resume`: ``resume=<run folder>``, a killed sweep continued from its finished rollouts.
+- :mod:`.resume`: ``resume=<run folder>``, a killed sweep continued from its finished rollouts;
+- :mod:`.selection`: the safest checkpoint of a training run on validation traffic
+  (``tools/select_checkpoint.py`` runs its sweep).
 """
 
 from torchrl_suas.evaluation.suite import SUITES, AttackSpec, parse_suite
