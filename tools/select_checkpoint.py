@@ -11,8 +11,8 @@ takes the strongest of its attacks per cell), greedy and sampled, on the validat
         --eval-seed 72000 --episodes 16 --corruption-probs 0 0.95 --out /work/runs/sel/wv-seed2
 
 writes ``<out>/validation/`` (the evaluate run folder; an interrupted one is resumed),
-``<out>/selection.csv`` (one row per candidate; ``chosen`` marks the choice) and ``<out>/selection.md``, and prints the chosen
-checkpoint's path on its last line. ``--set key=value`` passes further ``evaluate`` overrides.
+``<out>/selection.csv`` (one row per candidate; ``chosen`` marks the choice) and
+``<out>/selection.md``, and prints the chosen checkpoint's path on its last line. ``--set key=value`` passes further ``evaluate`` overrides.
 Bad input: one line naming the argument or file, exit 2.
 """
 
@@ -23,7 +23,7 @@ import sys
 from pathlib import Path
 
 from torchrl_suas.analysis.tables import read_results_csv, write_csv
-from torchrl_suas.evaluation.selection import candidate_label, select, validation_scores
+from torchrl_suas.evaluation.selection import candidate_overrides, select, validation_scores
 from torchrl_suas.io.checkpoint import CheckpointError, run_checkpoints
 from torchrl_suas.recipes import evaluate
 from torchrl_suas.runs.config import ConfigError, parse_config
@@ -31,8 +31,7 @@ from torchrl_suas.runs.config import ConfigError, parse_config
 
 def validation_overrides(found: list[tuple[int, Path]], folder: Path, args) -> list[str]:
     """The ``evaluate`` overrides of the validation sweep of the candidates ``found``."""
-    overrides = [f"policies=[{','.join(str(p) for _, p in found)}]",
-                 f"labels=[{','.join(candidate_label(i) for i, _ in found)}]",
+    overrides = [*candidate_overrides(found),
                  f"corruption_probs=[{','.join(str(r) for r in args.corruption_probs)}]",
                  f"attacks={args.attacks}", "action_modes=[greedy,sampled]", f"episodes={args.episodes}",
                  f"eval_seed={args.eval_seed}", f"teacher={args.teacher}", f"workers={args.workers}",

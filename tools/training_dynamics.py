@@ -26,6 +26,7 @@ import sys
 from pathlib import Path
 
 from torchrl_suas.analysis.tables import read_episodes_csv, summarise, write_csv
+from torchrl_suas.evaluation.selection import candidate_iteration, candidate_overrides
 from torchrl_suas.io.checkpoint import run_checkpoints
 from torchrl_suas.recipes import evaluate
 from torchrl_suas.runs.config import ConfigError, parse_config
@@ -71,8 +72,7 @@ def evaluate_checkpoints(label: str, run_dir: Path, out: Path, args) -> list[dic
     folder = out / f"eval-{label}"
     found = run_checkpoints(run_dir)
     if not (folder / "episodes.csv").is_file():
-        overrides = [f"policies=[{','.join(str(p) for _, p in found)}]",
-                     f"labels=[{','.join(f'it{i}' for i, _ in found)}]",
+        overrides = [*candidate_overrides(found),
                      f"corruption_probs=[{','.join(str(r) for r in args.corruption_probs)}]",
                      "action_modes=[greedy,sampled]", f"episodes={args.episodes}", f"attacks=[{args.attack}]",
                      f"teacher={args.teacher}", f"workers={args.workers}", f"threads={args.threads}",
@@ -80,7 +80,7 @@ def evaluate_checkpoints(label: str, run_dir: Path, out: Path, args) -> list[dic
         evaluate.run(parse_config(evaluate.EvalConfig, overrides))
     summary = summarise(read_episodes_csv(folder / "episodes.csv"), ci=True, reps=1000)
     for entry in summary:
-        entry["iteration"] = int(entry["policy"][2:])
+        entry["iteration"] = candidate_iteration(entry["policy"])
     return summary
 
 

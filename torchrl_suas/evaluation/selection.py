@@ -6,7 +6,8 @@ checkpoints and its final one (:func:`~torchrl_suas.io.checkpoint.run_checkpoint
 the fewest NMAC events under the strongest attack on *validation* traffic: an ``eval_seed`` whose
 airspaces the test sweep never meets, so that the test sweep of the chosen checkpoint stays an
 unbiased estimate of its safety. ``tools/select_checkpoint.py`` runs the validation sweep (the
-``evaluate`` recipe, ``attacks=strongest``) and applies the rule.
+``evaluate`` recipe over :func:`candidate_overrides`, by default ``attacks=strongest``) and applies
+the rule.
 
 The rule, on the sweep's ``strongest.csv`` rows (one per candidate, R and action mode; candidates
 labelled ``it<iteration>``):
@@ -22,9 +23,10 @@ labelled ``it<iteration>``):
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Sequence
 
-__all__ = ["candidate_label", "candidate_iteration", "validation_scores", "select"]
+__all__ = ["candidate_label", "candidate_iteration", "candidate_overrides", "validation_scores", "select"]
 
 
 def candidate_label(iteration: int) -> str:
@@ -37,6 +39,13 @@ def candidate_iteration(label: str) -> int:
     if not (label.startswith("it") and label[2:].isdigit()):
         raise ValueError(f"{label!r} is not a candidate label it<iteration>")
     return int(label[2:])
+
+
+def candidate_overrides(found: Sequence[tuple[int, Path]]) -> list[str]:
+    """The ``evaluate`` overrides ``policies=`` and ``labels=`` of a sweep over the checkpoints ``found``
+    (``(iteration, path)`` pairs, e.g. :func:`~torchrl_suas.io.checkpoint.run_checkpoints`)."""
+    return [f"policies=[{','.join(str(p) for _, p in found)}]",
+            f"labels=[{','.join(candidate_label(i) for i, _ in found)}]"]
 
 
 def validation_scores(strongest: Sequence[dict]) -> list[dict]:
@@ -61,7 +70,6 @@ def validation_scores(strongest: Sequence[dict]) -> list[dict]:
                  "score": sum(float(rows[c]["nmac_events"]) for c in cells) / len(cells)}
         for r, mode in cells:
             entry[f"nmac/{mode}/R={r:g}"] = float(rows[(r, mode)]["nmac_events"])
-        for r, mode in cells:
             if r == r_min:
                 entry[f"delay/{mode}"] = float(rows[(r, mode)]["mean_delay"])
         out.append(entry)
