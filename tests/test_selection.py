@@ -7,11 +7,13 @@ import importlib.util
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from torchrl_suas.analysis.tables import read_episodes_csv
 from torchrl_suas.evaluation.selection import candidate_iteration, candidate_label, select, validation_scores
 from torchrl_suas.io.checkpoint import load_checkpoint, run_checkpoints
 from torchrl_suas.io.logs import training_log_summary
@@ -150,3 +152,67 @@ def test_the_tool_evaluates_every_checkpoint_on_validation_traffic_and_prints_th
     assert "delete" in capsys.readouterr().err
     assert tool.main(["--run", str(tmp_path / "missing"), *args[2:]]) == 2
     assert "has no checkpoints" in capsys.readouterr().err
+    # the split-half study reads the validation sweep's episodes (2 here: halves of one episode)
+    assert _tool("selection_reliability").main(["--splits", "2", f"seed0={tmp_path / 'sel'}"]) == 0
+
+
+# ------------------------------------------------------------ the split-half study of the rule
+def _validation_folder(folder: Path, nmac) -> Path:
+    """A ``select_checkpoint.py --out`` folder whose validation sweep has the episode NMAC counts
+    ``nmac(iteration, R, mode, attack, episode)``: 4 episodes, R in {0, 0.95}, two attacks, delay 0."""
+    (folder / "validation").mkdir(parents=True)
+    (folder / "validation" / "config.yaml").write_text("attacks:\n- a@teacher\n- b@policy_critic\n")
+    with (folder / "validation" / "episodes.csv").open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["policy", "train_seed", "R", "action_mode", "attack", "episode", "nmac_events",
+                         "min_separation", "completed_flights", "mean_delay"])
+        for it in (10, 20):
+            for r in (0.0, 0.95):
+                for mode in ("greedy", "sampled"):
+                    for attack in ("a@teacher", "b@policy_critic"):
+                        for e in range(4):
+                            writer.writerow([candidate_label(it), 0, r, mode, attack, e, nmac(it, r, mode, attack, e),
+                                             100, 10, 0.0])
+    return folder
+
+
+def test_split_half_study_scores_each_rule_on_the_held_out_half(tmp_path, capsys):
+    # it10 is always safe; it20 has 1 NMAC/episode at R = 0.95 under attack b only
+    folder = _validation_folder(tmp_path / "sel", lambda it, r, mode, attack, e:
+                                float(it == 20 and r == 0.95 and attack == "b@policy_critic"))
+    tool = _tool("selection_reliability")
+    rows = read_episodes_csv(folder / "validation" / "episodes.csv")
+    out = tool.study(rows, tool.attack_order(folder / "validation" / "config.yaml"), splits=5, windows=[0, 1],
+                     max_delay=60.0, rng=np.random.default_rng(0))
+    # it20's score on any half: (0 + 0 + 1 + 1) / 4 cells; w0 picks it10; w1 smooths both to 0.25 and the
+    # tie goes to the later it20; last is it20; random the mean of both; the ranking agrees on both halves
+    assert out == pytest.approx({"candidates": 2.0, "episodes": 4.0, "rho": 1.0, "w0": 0.0, "agree": 1.0, "w1": 0.5,
+                                 "last": 0.5, "random": 0.25, "oracle": 0.0})
+    assert tool.main(["--splits", "3", "--out", str(tmp_path / "t.csv"), f"seed0={folder}"]) == 0
+    assert "| mean | 2 | 4 | 1.000 | 0.000 |" in capsys.readouterr().out
+    assert (tmp_path / "t.csv").read_text().splitlines()[0].startswith("run,candidates,episodes,rho,w0")
+    assert tool.main(["--splits", "0", f"seed0={folder}"]) == 2
+    assert tool.main([f"seed0={tmp_path}"]) == 2
+    assert "no validation/episodes.csv" in capsys.readouterr().err
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.integers(0, 3), min_size=64, max_size=64), st.integers(0, 3))
+def test_no_rule_beats_the_oracle_on_the_held_out_half(counts, window):
+    """Property: per split, the oracle is the least held-out score, so its mean is at most every rule's."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        table_ = {}
+        for it in (10, 20):
+            for r in (0.0, 0.95):
+                for mode in ("greedy", "sampled"):
+                    for attack in ("a@teacher", "b@policy_critic"):
+                        for e in range(4):
+                            table_[(it, r, mode, attack, e)] = counts[len(table_) % 64]
+        folder = _validation_folder(Path(tmp) / "sel", lambda *key: float(table_[key]))
+        tool = _tool("selection_reliability")
+        out = tool.study(read_episodes_csv(folder / "validation" / "episodes.csv"), ["a@teacher", "b@policy_critic"],
+                         splits=4, windows=[0, window], max_delay=60.0, rng=np.random.default_rng(1))
+    assert all(out["oracle"] <= out[k] + 1e-12 for k in ("w0", f"w{window}", "last", "random"))
+    assert 0.0 <= out["agree"] <= 1.0
