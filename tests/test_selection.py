@@ -191,6 +191,15 @@ def test_split_half_study_scores_each_rule_on_the_held_out_half(tmp_path, capsys
     assert tool.main(["--splits", "3", "--out", str(tmp_path / "t.csv"), f"seed0={folder}"]) == 0
     assert "| mean | 2 | 4 | 1.000 | 0.000 |" in capsys.readouterr().out
     assert (tmp_path / "t.csv").read_text().splitlines()[0].startswith("run,candidates,episodes,rho,w0")
+    # the transfer table: validation scores 1, 2, 3 (it10 chosen) against held-out 2, 1, 3
+    val = [{"iteration": str(i), "score": str(v), "chosen": str(int(i == 10))} for i, v in ((10, 1), (20, 2), (30, 3))]
+    out = [{"iteration": str(i), "score": str(v), "chosen": "0"} for i, v in ((10, 2), (20, 1), (30, 3))]
+    assert tool.transfer(val, out) == pytest.approx({"candidates": 3.0, "rho": 0.5, "chosen": 2.0, "last": 3.0,
+                                                     "random": 2.0, "oracle": 1.0})
+    with pytest.raises(ValueError, match="iterations"):
+        tool.transfer(val, out[:2])
+    assert tool.main(["--splits", "2", f"seed0={folder}", "--held-out", f"seed1={folder}"]) == 2
+    assert "no run labelled 'seed1'" in capsys.readouterr().err
     assert tool.main(["--splits", "0", f"seed0={folder}"]) == 2
     assert tool.main([f"seed0={tmp_path}"]) == 2
     assert "no validation/episodes.csv" in capsys.readouterr().err

@@ -22,13 +22,21 @@ strongest-attack rows), then measures on the held-out half B:
 
 Every column is the mean over the splits; the last row is the mean over the runs. Selection from
 half the episodes is noisier than from all of them, so the gaps it shows are those of a rule with
-half the validation budget. ``--out`` also writes the table as CSV. Bad input: one line naming the
-argument or file, exit 2.
+half the validation budget.
+
+``--held-out label=<folder>`` (the same labels; a ``select_checkpoint.py --out`` folder of the same
+run's checkpoints on other traffic) adds a transfer table, from both folders' ``selection.csv``:
+``rho`` of the validation and held-out scores, and the held-out score of the validation choice
+(``chosen``), of the last checkpoint, of a random pick and of the held-out best (``oracle``).
+
+``--out`` also writes the split-half table as CSV. Bad input: one line naming the argument or file,
+exit 2.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import sys
 from pathlib import Path
 
@@ -84,6 +92,39 @@ def study(rows: list[dict], order: list[str], splits: int, windows: list[int], m
             **{k: float(np.mean(v)) for k, v in acc.items()}}
 
 
+def transfer(validation: list[dict], held_out: list[dict]) -> dict[str, float]:
+    """The transfer columns of the module docstring, from two ``selection.csv`` tables of one run."""
+    from scipy.stats import spearmanr
+
+    val = {int(r["iteration"]): float(r["score"]) for r in validation}
+    out = {int(r["iteration"]): float(r["score"]) for r in held_out}
+    if sorted(val) != sorted(out):
+        raise ValueError(f"validation has iterations {sorted(val)}, held-out {sorted(out)}")
+    chosen = next((int(r["iteration"]) for r in validation if str(r["chosen"]) == "1"), None)
+    if chosen is None:
+        raise ValueError("the validation table has no chosen row")
+    its = sorted(val)
+    return {"candidates": float(len(its)), "rho": float(spearmanr([val[i] for i in its], [out[i] for i in its])[0]),
+            "chosen": out[chosen], "last": out[its[-1]], "random": float(np.mean(list(out.values()))),
+            "oracle": min(out.values())}
+
+
+def markdown(table: list[dict]) -> str:
+    """``table`` (dicts with a ``run`` key) as a markdown table."""
+    columns = [k for k in table[0] if k != "run"]
+    lines = ["| run | " + " | ".join(columns) + " |", "|---|" + "---|" * len(columns)]
+    for row in table:
+        lines.append(f"| {row['run']} | " + " | ".join(
+            f"{row[k]:.0f}" if k in ("candidates", "episodes") else f"{row[k]:.3f}" for k in columns) + " |")
+    return "\n".join(lines)
+
+
+def with_mean(table: list[dict]) -> list[dict]:
+    """``table`` and a last row ``mean``: the mean of every column over the runs."""
+    columns = [k for k in table[0] if k != "run"]
+    return [*table, {"run": "mean", **{k: float(np.mean([row[k] for row in table])) for k in columns}}]
+
+
 def attack_order(config: Path) -> list[str]:
     """The ``attacks`` entries of an ``evaluate`` run's ``config.yaml``, in order."""
     from omegaconf import OmegaConf
@@ -94,6 +135,12 @@ def attack_order(config: Path) -> list[str]:
     return [str(a) for a in attacks]
 
 
+def read_csv_rows(path: Path) -> list[dict]:
+    """The rows of a CSV file, as text."""
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("runs", nargs="+", help="label=<select_checkpoint.py --out folder>")
@@ -101,7 +148,9 @@ def main(argv=None) -> int:
     parser.add_argument("--windows", nargs="+", type=int, default=[0, 1, 2])
     parser.add_argument("--max-delay", type=float, default=60.0)
     parser.add_argument("--seed", type=int, default=0, help="seed of the random splits")
-    parser.add_argument("--out", type=Path, help="also write the table as CSV")
+    parser.add_argument("--held-out", nargs="*", default=[], metavar="LABEL=FOLDER",
+                        help="select_checkpoint.py --out folders of the same runs on other traffic")
+    parser.add_argument("--out", type=Path, help="also write the split-half table as CSV")
     args = parser.parse_args(argv)
     if args.splits < 1:
         print(f"--splits: {args.splits} (at least 1)", file=sys.stderr)
@@ -123,6 +172,17 @@ def main(argv=None) -> int:
             print(err, file=sys.stderr)
             return 2
         runs.append((label, read_episodes_csv(Path(folder, "validation/episodes.csv")), order))
+    folders = {item.partition("=")[0]: Path(item.partition("=")[2]) for item in args.runs}
+    held_out = []
+    for item in args.held_out:
+        label, _, folder = item.partition("=")
+        if label not in folders:
+            print(f"--held-out {item}: no run labelled {label!r}", file=sys.stderr)
+            return 2
+        if not Path(folder, "selection.csv").is_file():
+            print(f"--held-out {item}: no selection.csv (label=<select_checkpoint.py --out folder>)", file=sys.stderr)
+            return 2
+        held_out.append((label, folders[label] / "selection.csv", Path(folder, "selection.csv")))
 
     rng = np.random.default_rng(args.seed)
     table = []
@@ -132,17 +192,23 @@ def main(argv=None) -> int:
         except ValueError as err:
             print(f"{label}: {err}", file=sys.stderr)
             return 2
-    columns = [k for k in table[0] if k != "run"]
-    table.append({"run": "mean", **{k: float(np.mean([row[k] for row in table])) for k in columns}})
+    table = with_mean(table)
     print(f"split-half study: {args.splits} random splits per run (seed {args.seed}); scores on the held-out half\n")
-    print("| run | " + " | ".join(columns) + " |")
-    print("|---|" + "---|" * len(columns))
-    for row in table:
-        print(f"| {row['run']} | " + " | ".join(f"{row[k]:.0f}" if k in ("candidates", "episodes") else f"{row[k]:.3f}"
-                                             for k in columns) + " |")
+    print(markdown(table))
+    if held_out:
+        rows = []
+        for label, val, out in held_out:
+            try:
+                rows.append({"run": label, **transfer(read_csv_rows(val), read_csv_rows(out))})
+            except ValueError as err:
+                print(f"--held-out {label}: {err}", file=sys.stderr)
+                return 2
+        print("\ntransfer: held-out scores of the validation choice\n")
+        print(markdown(with_mean(rows)))
     if args.out:
         write_csv(args.out, table)
     return 0
+
 
 
 if __name__ == "__main__":
