@@ -13,8 +13,9 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from torchrl_suas.analysis.tables import read_episodes_csv
-from torchrl_suas.evaluation.selection import candidate_iteration, candidate_label, select, validation_scores
+from torchrl_suas.analysis.tables import read_episodes_csv, write_csv
+from torchrl_suas.evaluation.selection import (candidate_iteration, candidate_label, select, selection_folders,
+                                               validation_scores)
 from torchrl_suas.io.checkpoint import load_checkpoint, run_checkpoints
 from torchrl_suas.io.logs import training_log_summary
 from torchrl_suas.pretrained import training_log
@@ -153,7 +154,9 @@ def test_the_tool_evaluates_every_checkpoint_on_validation_traffic_and_prints_th
     assert tool.main(["--run", str(tmp_path / "missing"), *args[2:]]) == 2
     assert "has no checkpoints" in capsys.readouterr().err
     # the split-half study reads the validation sweep's episodes (2 here: halves of one episode)
-    assert _tool("selection_reliability").main(["--splits", "2", f"seed0={tmp_path / 'sel'}"]) == 0
+    assert _tool("selection_reliability").main(["--splits", "2", f"seed0={tmp_path / 'sel'}",
+                                                "--held-out", f"seed0={tmp_path / 'sel'}"]) == 0
+    assert "transfer: held-out scores of the validation choice" in capsys.readouterr().out
 
 
 # ------------------------------------------------------------ the split-half study of the rule
@@ -198,7 +201,15 @@ def test_split_half_study_scores_each_rule_on_the_held_out_half(tmp_path, capsys
                                                      "random": 2.0, "oracle": 1.0})
     with pytest.raises(ValueError, match="iterations"):
         tool.transfer(val, out[:2])
-    assert tool.main(["--splits", "2", f"seed0={folder}", "--held-out", f"seed1={folder}"]) == 2
+    assert selection_folders([f"seed0={folder}"], ("validation/config.yaml",)) == [("seed0", folder)]
+    for item in (f"={folder}", "seed0", f"seed0={tmp_path}"):
+        with pytest.raises(ValueError, match="no validation/config.yaml"):
+            selection_folders([item], ("validation/config.yaml",))
+    (tmp_path / "ho").mkdir()
+    write_csv(tmp_path / "ho" / "selection.csv", out)
+    assert tool.main(["--splits", "2", f"seed0={folder}", "--held-out", f"seed0={tmp_path / 'ho'}"]) == 2
+    assert "no selection.csv (needed by --held-out)" in capsys.readouterr().err
+    assert tool.main(["--splits", "2", f"seed0={folder}", "--held-out", f"seed1={tmp_path / 'ho'}"]) == 2
     assert "no run labelled 'seed1'" in capsys.readouterr().err
     assert tool.main(["--splits", "0", f"seed0={folder}"]) == 2
     assert tool.main([f"seed0={tmp_path}"]) == 2

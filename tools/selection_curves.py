@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 
 from torchrl_suas.analysis.tables import read_results_csv
-from torchrl_suas.evaluation.selection import candidate_iteration
+from torchrl_suas.evaluation.selection import candidate_iteration, selection_folders
 
 
 def curves(folder: Path) -> dict[tuple[float, str], list[tuple[int, float, float, float]]]:
@@ -43,14 +43,11 @@ def main(argv=None) -> int:
     parser.add_argument("runs", nargs="+", help="label=<select_checkpoint.py --out folder>")
     parser.add_argument("--out", required=True, type=Path)
     args = parser.parse_args(argv)
-    runs = []
-    for item in args.runs:
-        label, _, folder = item.partition("=")
-        for name in ("validation/summary.csv", "selection.csv"):
-            if not folder or not Path(folder, name).is_file():
-                print(f"{item}: no {name} (label=<select_checkpoint.py --out folder>)", file=sys.stderr)
-                return 2
-        runs.append((label, Path(folder)))
+    try:
+        runs = selection_folders(args.runs, ("validation/summary.csv", "selection.csv"))
+    except ValueError as err:
+        print(err, file=sys.stderr)
+        return 2
 
     import matplotlib
 

@@ -43,7 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from torchrl_suas.analysis.tables import read_episodes_csv, strongest_rows, write_csv
-from torchrl_suas.evaluation.selection import select, validation_scores
+from torchrl_suas.evaluation.selection import select, selection_folders, validation_scores
 
 
 def smoothed(scores: list[dict], window: int) -> list[dict]:
@@ -159,30 +159,22 @@ def main(argv=None) -> int:
         print(f"--windows: {args.windows} (each at least 0)", file=sys.stderr)
         return 2
     windows = sorted(set([0, *args.windows]))
-    runs = []
-    for item in args.runs:
-        label, _, folder = item.partition("=")
-        for name in ("validation/episodes.csv", "validation/config.yaml"):
-            if not folder or not Path(folder, name).is_file():
-                print(f"{item}: no {name} (label=<select_checkpoint.py --out folder>)", file=sys.stderr)
-                return 2
-        try:
-            order = attack_order(Path(folder, "validation/config.yaml"))
-        except ValueError as err:
-            print(err, file=sys.stderr)
+    try:
+        folders = selection_folders(args.runs, ("validation/episodes.csv", "validation/config.yaml"))
+        held_out = selection_folders(args.held_out, ("selection.csv",))
+        runs = [(label, read_episodes_csv(folder / "validation/episodes.csv"),
+                 attack_order(folder / "validation/config.yaml")) for label, folder in folders]
+    except ValueError as err:
+        print(err, file=sys.stderr)
+        return 2
+    validation = dict(folders)
+    for label, _ in held_out:
+        if label not in validation:
+            print(f"--held-out {label}=...: no run labelled {label!r}", file=sys.stderr)
             return 2
-        runs.append((label, read_episodes_csv(Path(folder, "validation/episodes.csv")), order))
-    folders = {item.partition("=")[0]: Path(item.partition("=")[2]) for item in args.runs}
-    held_out = []
-    for item in args.held_out:
-        label, _, folder = item.partition("=")
-        if label not in folders:
-            print(f"--held-out {item}: no run labelled {label!r}", file=sys.stderr)
+        if not (validation[label] / "selection.csv").is_file():
+            print(f"{label}={validation[label]}: no selection.csv (needed by --held-out)", file=sys.stderr)
             return 2
-        if not Path(folder, "selection.csv").is_file():
-            print(f"--held-out {item}: no selection.csv (label=<select_checkpoint.py --out folder>)", file=sys.stderr)
-            return 2
-        held_out.append((label, folders[label] / "selection.csv", Path(folder, "selection.csv")))
 
     rng = np.random.default_rng(args.seed)
     table = []
@@ -197,9 +189,10 @@ def main(argv=None) -> int:
     print(markdown(table))
     if held_out:
         rows = []
-        for label, val, out in held_out:
+        for label, folder in held_out:
             try:
-                rows.append({"run": label, **transfer(read_csv_rows(val), read_csv_rows(out))})
+                rows.append({"run": label, **transfer(read_csv_rows(validation[label] / "selection.csv"),
+                                                      read_csv_rows(folder / "selection.csv"))})
             except ValueError as err:
                 print(f"--held-out {label}: {err}", file=sys.stderr)
                 return 2

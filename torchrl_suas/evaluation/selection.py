@@ -26,7 +26,8 @@ import math
 from pathlib import Path
 from typing import Sequence
 
-__all__ = ["candidate_label", "candidate_iteration", "candidate_overrides", "validation_scores", "select"]
+__all__ = ["candidate_label", "candidate_iteration", "candidate_overrides", "validation_scores", "select",
+           "selection_folders"]
 
 
 def candidate_label(iteration: int) -> str:
@@ -91,3 +92,18 @@ def select(scores: Sequence[dict], max_delay: float = 60.0) -> tuple[dict, bool]
     fallback = not eligible
     pool = list(scores) if fallback else eligible
     return min(pool, key=lambda row: (row["score"], -row["iteration"])), fallback
+
+
+def selection_folders(items: Sequence[str], required: Sequence[str]) -> list[tuple[str, Path]]:
+    """``[(label, folder), ...]`` of command-line items ``label=<select_checkpoint.py --out folder>``.
+
+    Raises ValueError naming the first item that lacks a label, a folder or one of the files
+    ``required`` (paths relative to the folder)."""
+    out = []
+    for item in items:
+        label, _, folder = item.partition("=")
+        for name in required:
+            if not label or not folder or not Path(folder, name).is_file():
+                raise ValueError(f"{item}: no {name} (label=<select_checkpoint.py --out folder>)")
+        out.append((label, Path(folder)))
+    return out
