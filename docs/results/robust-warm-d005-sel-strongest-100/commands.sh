@@ -31,3 +31,14 @@ python tools/headline.py docs/results/tuned-strongest-100 --add docs/results/rob
 python tools/headline.py docs/results/tuned-strongest-100 --add docs/results/robust-x4-d005-strongest-100 \
   --add docs/results/delay-screen-seed2/d005 --add docs/results/neither-warm-d005-strongest-100 \
   --add docs/results/robust-warm-d005-sel-strongest-100 --robust warm_d005_sel --vs x4_d005 --vs neither_warm_d005 --per-seed
+# 4. every checkpoint of each run on a second held-out traffic set (eval seeds 90000 + 1000 K, 16 episodes at R = 0.95):
+#    seed<K>/heldout/ (code ed7a742)
+for K in 0 1 2 3 4; do
+  TEACHER=nominal_tuned_seed$K; [ $K = 0 ] && TEACHER=nominal_tuned
+  python tools/select_checkpoint.py --run wv-seed$K --teacher $TEACHER --eval-seed $((90000 + 1000 * K)) --episodes 16 \
+    --corruption-probs 0.95 --attacks '[first_order@teacher,first_order@policy_critic]' --out heldout/wv-seed$K
+done
+# the split-half study of the rule on the validation episodes, and the transfer of each choice to the held-out set
+R=docs/results/robust-warm-d005-sel-strongest-100
+python tools/selection_reliability.py --splits 200 --windows 0 1 2 --out $R/selection_reliability.csv \
+  $(for K in 0 1 2 3 4; do echo seed$K=$R/seed$K; done) --held-out $(for K in 0 1 2 3 4; do echo seed$K=$R/seed$K/heldout; done)
