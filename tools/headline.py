@@ -120,14 +120,15 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", metavar="K", help="pool only these training seeds")
     parser.add_argument("--per-seed", action="store_true", help="also print each training seed's strongest-attack means")
     parser.add_argument("--figure", type=Path,
-                        help="also draw safety against R under the strongest attack (nominal, robust, --robust, neither)")
+                        help="also draw safety against R under the strongest attack (nominal, robust, --robust, neither, --vs)")
     args = parser.parse_args()
     robust = args.robust
     folders = [args.folder, *args.add]
     candidates = ("nominal", "robust", "neither", *args.vs)
     cells, better = _pooled(folders, robust, candidates, args.seeds)
     if args.figure:
-        figure_strongest(list(cells.values()), args.figure, policies=("nominal", "robust", robust, "neither"))
+        figure_strongest(list(cells.values()), args.figure,
+                         policies=("nominal", "robust", robust, "neither", *args.vs))
     rs = sorted({r for (_, r, _) in cells})
     named = ("nominal", "robust", "neither")
     policies = [p for p in named if any(k[0] == p for k in cells)] + sorted({k[0] for k in cells} - set(named))
