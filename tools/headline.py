@@ -120,7 +120,8 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", metavar="K", help="pool only these training seeds")
     parser.add_argument("--per-seed", action="store_true", help="also print each training seed's strongest-attack means")
     parser.add_argument("--figure", type=Path,
-                        help="also draw safety against R under the strongest attack (nominal, robust, --robust, neither, --vs)")
+                        help="also draw safety against R under the strongest attack "
+                             "(nominal, robust, --robust, neither, --vs)")
     args = parser.parse_args()
     robust = args.robust
     folders = [args.folder, *args.add]

@@ -7,7 +7,7 @@ the fewest NMAC events under the strongest attack on *validation* traffic: an ``
 airspaces the test sweep never meets, so that the test sweep of the chosen checkpoint stays an
 unbiased estimate of its safety. ``tools/select_checkpoint.py`` runs the validation sweep (the
 ``evaluate`` recipe over :func:`candidate_overrides`, by default ``attacks=strongest``) and applies
-the rule.
+the rule; ``tools/selection_reliability.py`` measures how far its choice holds on held-out episodes.
 
 The rule, on the sweep's ``strongest.csv`` rows (one per candidate, R and action mode; candidates
 labelled ``it<iteration>``):
