@@ -121,3 +121,13 @@ def test_improvements_pair_the_same_training_seeds():
     (both,) = improvements(rows, reference="y", reps=100)
     assert (both["policy"], both["p"]) == ("x", 0.75)
     assert improvements(rows + [_row("x", 2, 0.5, "a", 0, 0.0)], reference="y", reps=100) == []
+
+
+def test_rows_table_writes_the_first_rows_keys_as_columns():
+    from torchrl_suas.analysis.tables import rows_table
+
+    rows = [{"run": "a", "x": 1.23456}, {"run": "b", "x": 2}]
+    assert rows_table(rows) == "| run | x |\n|---|---|\n| a | 1.23456 |\n| b | 2 |"
+    assert rows_table(rows, lambda k, v: v if k == "run" else f"{v:.1f}") == \
+        "| run | x |\n|---|---|\n| a | 1.2 |\n| b | 2.0 |"
+    assert rows_table([]) == "(no rows)"

@@ -32,6 +32,8 @@ from pathlib import Path
 
 import torch
 
+from torchrl_suas.analysis.tables import rows_table
+
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "docs" / "results" / "bluesky-crosscheck"
 DOC = ROOT / "docs" / "bluesky-crosscheck.md"
@@ -111,7 +113,7 @@ def no_control(args) -> None:
     setting = f"{args.waypoint_mode}, bank {args.bank or 25:g} deg"
     plot_traces(ours, theirs, config.network, args.out / f"trajectories_{tag}.png",
                 f"no control, episode seed {args.seed0} ({setting})")
-    print(markdown(summary_rows(summary)))
+    print(rows_table(summary_rows(summary)))
     print(f"{len(seeds)} episodes in {time.perf_counter() - start:.0f} s; outputs in {args.out}")
 
 
@@ -140,7 +142,7 @@ def closed_loop(args) -> None:
         table = closed_loop_table(rows["airspace"], rows["bluesky"])
         write_csv(args.out / "closed_loop.csv", table)
         print(f"closed-loop table over {[d.name for d in tags]}:")
-        print(markdown(closed_loop_rows(table)))
+        print(rows_table(closed_loop_rows(table)))
 
 
 def _number(value: str):
@@ -160,7 +162,7 @@ def summary(args) -> None:
                          for x in ("flights", "episodes"))
     rows = no_control_summary(flights, episodes)
     write_csv(args.out / f"no_control_{args.tag}_summary.csv", rows)
-    print(markdown(summary_rows(rows)))
+    print(rows_table(summary_rows(rows)))
 
 
 def closed_loop_bank(args) -> None:
@@ -203,7 +205,7 @@ def closed_loop_bank(args) -> None:
     ours = read_csv(args.out / "closed-loop" / args.tag / "airspace" / "episodes.csv")
     table = closed_loop_table(ours, rows)
     write_csv(args.out / f"closed_loop_bank{args.bank:g}.csv", table)
-    print(markdown(closed_loop_rows(table)))
+    print(rows_table(closed_loop_rows(table)))
 
 
 def figure(args) -> None:
@@ -266,15 +268,6 @@ def closed_loop_rows(table: list[dict], metrics=tuple(METRICS)) -> list[dict]:
     return out
 
 
-def markdown(rows: list[dict]) -> str:
-    if not rows:
-        return "(no rows)"
-    keys = list(rows[0])
-    lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
-    lines += ["| " + " | ".join(str(r[k]) for k in keys) + " |" for r in rows]
-    return "\n".join(lines)
-
-
 def render(args) -> None:
     """Replace every ``<!-- BEGIN <name> -->`` ... ``<!-- END <name> -->`` block of the doc with the
     table of ``<name>`` from the CSVs in ``--out``: ``no_control_<tag>``, or ``<csv name>:<metric>`` for
@@ -289,7 +282,7 @@ def render(args) -> None:
             print(f"{path} is missing: block {name} left as it is")
             return match.group(0)
         rows = read_csv(path)
-        body = markdown(summary_rows(rows) if no_control else closed_loop_rows(rows, [name.partition(":")[2]]))
+        body = rows_table(summary_rows(rows) if no_control else closed_loop_rows(rows, [name.partition(":")[2]]))
         return f"<!-- BEGIN {name} -->\n{body}\n<!-- END {name} -->"
 
     DOC.write_text(re.sub(r"<!-- BEGIN (\S+) -->.*?<!-- END \1 -->", table, text, flags=re.S))

@@ -1,7 +1,7 @@
 """How reliable is checkpoint selection on validation traffic? A split-half study of ``select_checkpoint.py`` runs.
 
-    python tools/selection_reliability.py --splits 200 --windows 0 1 2 \\
-        seed0=docs/results/robust-warm-d005-sel-strongest-100/seed0 seed1=...
+    python tools/selection_reliability.py seed0=docs/results/robust-warm-d005-sel-strongest-100/seed0 seed1=... \\
+        --splits 200 --windows 0 1 2
 
 For each run (``label=<select_checkpoint.py --out folder>``, read: ``validation/episodes.csv`` and
 ``validation/config.yaml``, whose ``attacks`` order breaks ties of the strongest attack), each of
@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from torchrl_suas.analysis.tables import read_episodes_csv, strongest_rows, write_csv
+from torchrl_suas.analysis.tables import read_episodes_csv, rows_table, strongest_rows, write_csv
 from torchrl_suas.evaluation.selection import select, selection_folders, validation_scores
 
 
@@ -109,14 +109,9 @@ def transfer(validation: list[dict], held_out: list[dict]) -> dict[str, float]:
             "oracle": min(out.values())}
 
 
-def markdown(table: list[dict]) -> str:
-    """``table`` (dicts with a ``run`` key) as a markdown table."""
-    columns = [k for k in table[0] if k != "run"]
-    lines = ["| run | " + " | ".join(columns) + " |", "|---|" + "---|" * len(columns)]
-    for row in table:
-        lines.append(f"| {row['run']} | " + " | ".join(
-            f"{row[k]:.0f}" if k in ("candidates", "episodes") else f"{row[k]:.3f}" for k in columns) + " |")
-    return "\n".join(lines)
+def cell(key: str, value) -> str:
+    """A table cell: the run's label, a count, or a score to 3 decimals."""
+    return value if key == "run" else f"{value:.0f}" if key in ("candidates", "episodes") else f"{value:.3f}"
 
 
 def with_mean(table: list[dict]) -> list[dict]:
@@ -186,7 +181,7 @@ def main(argv=None) -> int:
             return 2
     table = with_mean(table)
     print(f"split-half study: {args.splits} random splits per run (seed {args.seed}); scores on the held-out half\n")
-    print(markdown(table))
+    print(rows_table(table, cell))
     if held_out:
         rows = []
         for label, folder in held_out:
@@ -197,7 +192,7 @@ def main(argv=None) -> int:
                 print(f"--held-out {label}: {err}", file=sys.stderr)
                 return 2
         print("\ntransfer: held-out scores of the validation choice\n")
-        print(markdown(with_mean(rows)))
+        print(rows_table(with_mean(rows), cell))
     if args.out:
         write_csv(args.out, table)
     return 0

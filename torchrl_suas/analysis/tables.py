@@ -22,8 +22,8 @@ from torchrl_suas.analysis.stats import interval_estimates, probability_of_impro
 
 __all__ = ["SUMMARY_METRICS", "TABLE_METRICS", "CI_METRICS", "add_statistics", "ci_table", "combine_seeds",
            "group_by_cell", "group_by_policy_and_r", "improvements", "markdown_table", "read_episodes_csv",
-           "pool_seeds", "read_results_csv", "results_table", "strongest_rows", "summarise", "wide_table",
-           "write_csv", "write_results_csv"]
+           "pool_seeds", "read_results_csv", "results_table", "rows_table", "strongest_rows", "summarise",
+           "wide_table", "write_csv", "write_results_csv"]
 
 SUMMARY_METRICS = ("nmac_events", "min_separation", "nmac_time", "los_events", "completed_flights", "mean_delay")
 TABLE_METRICS = ("nmac_events", "min_separation", "nmac_time", "completed_flights", "mean_delay")
@@ -178,6 +178,18 @@ def markdown_table(summary: list[dict], metrics=TABLE_METRICS) -> str:
         cells = [f"{s[f'{m}_mean']:.2f} ± {s[f'{m}_std']:.2f}" for m in metrics]
         lines.append(f"| {s['policy']} | {s['R']:.2f} | " + "".join(f"{s.get(k, '')} | " for k in extra)
                      + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def rows_table(rows: list[dict], fmt=None) -> str:
+    """Markdown table of ``rows`` (dicts with the first row's keys, in its order, as columns); a cell
+    is ``fmt(key, value)``, by default ``str(value)``. No rows: ``(no rows)``."""
+    if not rows:
+        return "(no rows)"
+    keys = list(rows[0])
+    cell = fmt or (lambda key, value: str(value))
+    lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
+    lines += ["| " + " | ".join(cell(k, r[k]) for k in keys) + " |" for r in rows]
     return "\n".join(lines)
 
 
