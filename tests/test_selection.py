@@ -14,8 +14,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from torchrl_suas.analysis.tables import read_episodes_csv, write_csv
-from torchrl_suas.evaluation.selection import (candidate_iteration, candidate_label, select, selection_folders,
-                                               validation_scores)
+from torchrl_suas.evaluation.selection import (candidate_iteration, candidate_label, read_selection, select,
+                                               selection_folders, validation_scores)
 from torchrl_suas.io.checkpoint import load_checkpoint, run_checkpoints
 from torchrl_suas.io.logs import training_log_summary
 from torchrl_suas.pretrained import training_log
@@ -140,7 +140,7 @@ def test_the_tool_evaluates_every_checkpoint_on_validation_traffic_and_prints_th
     config = yaml.safe_load((tmp_path / "sel" / "validation" / "config.yaml").read_text())
     assert config["eval_seed"] == 900 and config["attacks"] == ["first_order@teacher", "pgd@policy_critic"]
     curves = _tool("selection_curves")
-    assert curves.chosen_iteration(tmp_path / "sel") == int(best["iteration"])
+    assert read_selection(tmp_path / "sel")[1] == int(best["iteration"])
     assert curves.main(["--out", str(tmp_path / "fig.png"), f"seed0={tmp_path / 'sel'}"]) == 0
     assert (tmp_path / "fig.png").stat().st_size > 0
     assert curves.main(["--out", str(tmp_path / "fig2.png"), f"seed0={tmp_path}"]) == 2
@@ -195,18 +195,19 @@ def test_split_half_study_scores_each_rule_on_the_held_out_half(tmp_path, capsys
     assert "| mean | 2 | 4 | 1.000 | 0.000 |" in capsys.readouterr().out
     assert (tmp_path / "t.csv").read_text().splitlines()[0].startswith("run,candidates,episodes,rho,w0")
     # the transfer table: validation scores 1, 2, 3 (it10 chosen) against held-out 2, 1, 3
-    val = [{"iteration": str(i), "score": str(v), "chosen": str(int(i == 10))} for i, v in ((10, 1), (20, 2), (30, 3))]
-    out = [{"iteration": str(i), "score": str(v), "chosen": "0"} for i, v in ((10, 2), (20, 1), (30, 3))]
-    assert tool.transfer(val, out) == pytest.approx({"candidates": 3.0, "rho": 0.5, "chosen": 2.0, "last": 3.0,
+    val, out = {10: 1.0, 20: 2.0, 30: 3.0}, {10: 2.0, 20: 1.0, 30: 3.0}
+    assert tool.transfer(val, 10, out) == pytest.approx({"candidates": 3.0, "rho": 0.5, "chosen": 2.0, "last": 3.0,
                                                      "random": 2.0, "oracle": 1.0})
     with pytest.raises(ValueError, match="iterations"):
-        tool.transfer(val, out[:2])
+        tool.transfer(val, 10, {10: 2.0, 20: 1.0})
     assert selection_folders([f"seed0={folder}"], ("validation/config.yaml",)) == [("seed0", folder)]
     for item in (f"={folder}", "seed0", f"seed0={tmp_path}"):
         with pytest.raises(ValueError, match="no validation/config.yaml"):
             selection_folders([item], ("validation/config.yaml",))
     (tmp_path / "ho").mkdir()
-    write_csv(tmp_path / "ho" / "selection.csv", out)
+    write_csv(tmp_path / "ho" / "selection.csv",
+              [{"iteration": i, "score": v, "chosen": int(i == 20)} for i, v in out.items()])
+    assert read_selection(tmp_path / "ho") == (out, 20)
     assert tool.main(["--splits", "2", f"seed0={folder}", "--held-out", f"seed0={tmp_path / 'ho'}"]) == 2
     assert "no selection.csv (needed by --held-out)" in capsys.readouterr().err
     assert tool.main(["--splits", "2", f"seed0={folder}", "--held-out", f"seed1={tmp_path / 'ho'}"]) == 2

@@ -12,12 +12,11 @@ checkpoint (greedy solid, sampled dashed; bands: 95% bootstrap CIs over the vali
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 from pathlib import Path
 
 from torchrl_suas.analysis.tables import read_results_csv
-from torchrl_suas.evaluation.selection import candidate_iteration, selection_folders
+from torchrl_suas.evaluation.selection import candidate_iteration, read_selection, selection_folders
 
 
 def curves(folder: Path) -> dict[tuple[float, str], list[tuple[int, float, float, float]]]:
@@ -30,12 +29,6 @@ def curves(folder: Path) -> dict[tuple[float, str], list[tuple[int, float, float
             (candidate_iteration(row["policy"]), row["nmac_events_mean"], row["nmac_events_ci_lo"],
              row["nmac_events_ci_hi"]))
     return {k: sorted(v) for k, v in out.items()}
-
-
-def chosen_iteration(folder: Path) -> int:
-    """The iteration ``select_checkpoint.py`` chose (the ``chosen`` row of ``selection.csv``)."""
-    with (folder / "selection.csv").open() as f:
-        return next(int(row["iteration"]) for row in csv.DictReader(f) if row["chosen"] == "1")
 
 
 def main(argv=None) -> int:
@@ -54,7 +47,7 @@ def main(argv=None) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    data = [(label, curves(folder), chosen_iteration(folder)) for label, folder in runs]
+    data = [(label, curves(folder), read_selection(folder)[1]) for label, folder in runs]
     probs = sorted({r for _, c, _ in data for r, _ in c})
     fig, axes = plt.subplots(1, len(probs), figsize=(6 * len(probs), 4.5), squeeze=False)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]

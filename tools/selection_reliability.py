@@ -36,14 +36,13 @@ exit 2.
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from torchrl_suas.analysis.tables import read_episodes_csv, rows_table, strongest_rows, write_csv
-from torchrl_suas.evaluation.selection import select, selection_folders, validation_scores
+from torchrl_suas.evaluation.selection import read_selection, select, selection_folders, validation_scores
 
 
 def smoothed(scores: list[dict], window: int) -> list[dict]:
@@ -92,21 +91,18 @@ def study(rows: list[dict], order: list[str], splits: int, windows: list[int], m
             **{k: float(np.mean(v)) for k, v in acc.items()}}
 
 
-def transfer(validation: list[dict], held_out: list[dict]) -> dict[str, float]:
-    """The transfer columns of the module docstring, from two ``selection.csv`` tables of one run."""
+def transfer(validation: dict[int, float], chosen: int, held_out: dict[int, float]) -> dict[str, float]:
+    """The transfer columns of the module docstring, from one run's validation scores and choice and its
+    held-out scores (``{iteration: score}``, as :func:`~torchrl_suas.evaluation.selection.read_selection`
+    gives them)."""
     from scipy.stats import spearmanr
 
-    val = {int(r["iteration"]): float(r["score"]) for r in validation}
-    out = {int(r["iteration"]): float(r["score"]) for r in held_out}
-    if sorted(val) != sorted(out):
-        raise ValueError(f"validation has iterations {sorted(val)}, held-out {sorted(out)}")
-    chosen = next((int(r["iteration"]) for r in validation if str(r["chosen"]) == "1"), None)
-    if chosen is None:
-        raise ValueError("the validation table has no chosen row")
-    its = sorted(val)
-    return {"candidates": float(len(its)), "rho": float(spearmanr([val[i] for i in its], [out[i] for i in its])[0]),
-            "chosen": out[chosen], "last": out[its[-1]], "random": float(np.mean(list(out.values()))),
-            "oracle": min(out.values())}
+    if sorted(validation) != sorted(held_out):
+        raise ValueError(f"validation has iterations {sorted(validation)}, held-out {sorted(held_out)}")
+    its = sorted(validation)
+    rho = float(spearmanr([validation[i] for i in its], [held_out[i] for i in its])[0])
+    return {"candidates": float(len(its)), "rho": rho, "chosen": held_out[chosen], "last": held_out[its[-1]],
+            "random": float(np.mean(list(held_out.values()))), "oracle": min(held_out.values())}
 
 
 def cell(key: str, value) -> str:
@@ -128,12 +124,6 @@ def attack_order(config: Path) -> list[str]:
     if not isinstance(attacks, (list, tuple)) and not OmegaConf.is_list(attacks):
         raise ValueError(f"{config}: attacks is {attacks!r}, not the list of a finished sweep")
     return [str(a) for a in attacks]
-
-
-def read_csv_rows(path: Path) -> list[dict]:
-    """The rows of a CSV file, as text."""
-    with path.open(newline="") as f:
-        return list(csv.DictReader(f))
 
 
 def main(argv=None) -> int:
@@ -186,8 +176,7 @@ def main(argv=None) -> int:
         rows = []
         for label, folder in held_out:
             try:
-                rows.append({"run": label, **transfer(read_csv_rows(validation[label] / "selection.csv"),
-                                                      read_csv_rows(folder / "selection.csv"))})
+                rows.append({"run": label, **transfer(*read_selection(validation[label]), read_selection(folder)[0])})
             except ValueError as err:
                 print(f"--held-out {label}: {err}", file=sys.stderr)
                 return 2

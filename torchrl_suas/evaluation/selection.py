@@ -22,12 +22,13 @@ labelled ``it<iteration>``):
 
 from __future__ import annotations
 
+import csv
 import math
 from pathlib import Path
 from typing import Sequence
 
 __all__ = ["candidate_label", "candidate_iteration", "candidate_overrides", "validation_scores", "select",
-           "selection_folders"]
+           "selection_folders", "read_selection"]
 
 
 def candidate_label(iteration: int) -> str:
@@ -107,3 +108,15 @@ def selection_folders(items: Sequence[str], required: Sequence[str]) -> list[tup
                 raise ValueError(f"{item}: no {name} (label=<select_checkpoint.py --out folder>)")
         out.append((label, Path(folder)))
     return out
+
+
+def read_selection(folder: Path) -> tuple[dict[int, float], int]:
+    """``({iteration: score}, the chosen iteration)`` of ``<folder>/selection.csv``, the table that
+    ``tools/select_checkpoint.py`` writes. Raises ValueError if no row is marked ``chosen``."""
+    path = Path(folder) / "selection.csv"
+    with path.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    chosen = [int(r["iteration"]) for r in rows if r["chosen"] == "1"]
+    if not chosen:
+        raise ValueError(f"{path}: no row is marked chosen")
+    return {int(r["iteration"]): float(r["score"]) for r in rows}, chosen[0]
