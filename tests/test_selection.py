@@ -224,14 +224,8 @@ def test_no_rule_beats_the_oracle_on_the_held_out_half(counts, window):
     import tempfile
 
     with tempfile.TemporaryDirectory() as tmp:
-        table_ = {}
-        for it in (10, 20):
-            for r in (0.0, 0.95):
-                for mode in ("greedy", "sampled"):
-                    for attack in ("a@teacher", "b@policy_critic"):
-                        for e in range(4):
-                            table_[(it, r, mode, attack, e)] = counts[len(table_) % 64]
-        folder = _validation_folder(Path(tmp) / "sel", lambda *key: float(table_[key]))
+        episode_rows = iter(counts)  # one count per written row: 2 checkpoints x 2 R x 2 modes x 2 attacks x 4 episodes
+        folder = _validation_folder(Path(tmp) / "sel", lambda *key: float(next(episode_rows)))
         tool = _tool("selection_reliability")
         out = tool.study(read_episodes_csv(folder / "validation" / "episodes.csv"), ["a@teacher", "b@policy_critic"],
                          splits=4, windows=[0, window], max_delay=60.0, rng=np.random.default_rng(1))
