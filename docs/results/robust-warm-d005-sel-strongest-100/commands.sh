@@ -41,4 +41,5 @@ done
 # the split-half study of the rule on the validation episodes, and the transfer of each choice to the held-out set
 R=docs/results/robust-warm-d005-sel-strongest-100
 python tools/selection_reliability.py --splits 200 --windows 0 1 2 --out $R/selection_reliability.csv \
-  $(for K in 0 1 2 3 4; do echo seed$K=$R/seed$K; done) --held-out $(for K in 0 1 2 3 4; do echo seed$K=$R/seed$K/heldout; done)
+  $(for K in 0 1 2 3 4; do echo seed$K=$R/seed$K; done) --held-out $(for K in 0 1 2 3 4; do echo seed$K=$R/seed$K/heldout; done) \
+  > $R/selection_reliability.md
