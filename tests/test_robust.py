@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 import shutil
 from pathlib import Path
@@ -11,7 +12,10 @@ import torch
 
 from torchrl_suas.losses import RobustClipPPOLoss
 from torchrl_suas.recipes.robust import run
-from torchrl_suas.training import CurriculumHook, RobustConfig, curriculum_value
+from torchrl_suas.training import CurriculumHook, RobustConfig, TrainHook, curriculum_value
+from torchrl_suas.training.builders import load_teacher, make_env
+from torchrl_suas.training.phases import train_robust
+from torchrl_suas.transforms import airspace_spoof_transform
 from torchrl_suas.recipes.train import TrainConfig
 from torchrl_suas.recipes.train import run as train_run
 from torchrl_suas.runs.config import ConfigError, parse_config
@@ -140,11 +144,62 @@ def test_warm_start_with_another_architecture_is_a_config_error(teacher, tmp_pat
     assert cfg.model_config().hidden == 32
 
 
+# ------------------------------------------------------------------------------------ adversary
+class _CaptureBatches(TrainHook):
+    """Each raw batch with a copy of the critic that was live while it was collected."""
+
+    def __init__(self):
+        self.batches = []
+
+    def on_batch(self, ctx, data):
+        self.batches.append((data.clone(), copy.deepcopy(ctx.ac.critic)))
+
+
+@pytest.mark.parametrize("target", ["teacher", "policy_critic"])
+def test_the_training_adversary_differentiates_the_chosen_critic(teacher, tmp_path, target):
+    """Xi of every collected row is the first-order attack (eq:first_order_adversarial_state) on the
+    frozen teacher critic (the paper), or on the critic being trained as it was when the env emitted
+    that observation: a batch's first step is the last observation of the previous collection."""
+    spy = _CaptureBatches()
+    cfg = robust_cfg(tmp_path, target, teacher, "curriculum=[1.0]", "max_iterations=3", f"attack_target={target}")
+    train_robust(cfg, hooks=[spy])
+    critics = [load_teacher(cfg, make_env(cfg, 1)).critic] * 3 if target == "teacher" else [c for _, c in spy.batches]
+    assert len(spy.batches) == 3
+
+    def xi(critic, data):
+        return airspace_spoof_transform(critic, kappa_dg=cfg.kappa_dg).adversarial_observation(data)
+
+    for i, (data, _) in enumerate(spy.batches):
+        adv = data.get(("agents", "observation_adv"))
+        expected = xi(critics[i], data)
+        torch.testing.assert_close(adv[:, 1:], expected[:, 1:], rtol=0, atol=1e-5)
+        torch.testing.assert_close(adv[:, :1], xi(critics[max(i - 1, 0)], data)[:, :1], rtol=0, atol=1e-5)
+        if i and target == "policy_critic":  # the previous collection's critic gives other Xi
+            assert not torch.equal(xi(critics[i - 1], data)[:, 1:], adv[:, 1:]), i
+    if target == "policy_critic":  # a cold start: the trained critic is not the teacher's
+        teacher_xi = xi(load_teacher(cfg, make_env(cfg, 1)).critic, spy.batches[0][0])
+        assert not torch.equal(teacher_xi, spy.batches[0][0].get(("agents", "observation_adv")))
+
+
+@pytest.mark.parametrize("extra, match", [
+    (["attack_target=actor"], r"^attack_target: must be teacher or policy_critic"),
+    (["attack=noise"], r"^attack: must be one of"),
+    (["attack_target=policy_critic", "attack=uniform"], r"^attack: must be a critic attack"),
+    (["attack_target=policy_critic", "collector.backend=ray"], r"^collector\.backend: must be local"),
+])
+def test_a_bad_adversary_is_a_config_error(teacher, tmp_path, extra, match):
+    with pytest.raises(ConfigError, match=match):
+        robust_cfg(tmp_path, "never", teacher, *extra)
+    assert not (tmp_path / "never").exists()
+
+
 # ------------------------------------------------------------------------------------ resume
-def test_resume_of_a_robust_run_is_bit_identical(teacher, tmp_path):
+@pytest.mark.parametrize("target", ["teacher", "policy_critic"])
+def test_resume_of_a_robust_run_is_bit_identical(teacher, tmp_path, target):
     # budget 1000: R = 0.3 while < 500 transitions were spent (iterations 1-2, ~520), then 0.6, so the
-    # curriculum (and the transform's corruption draws) change across the resume point
-    args = ["curriculum=[0.3,0.6]", "total_agent_transitions=1000", "checkpoint_every=2"]
+    # curriculum (and the transform's corruption draws) change across the resume point; with
+    # attack_target=policy_critic the adversary reads the trained critic, restored from the checkpoint
+    args = ["curriculum=[0.3,0.6]", "total_agent_transitions=1000", "checkpoint_every=2", f"attack_target={target}"]
     full = run(robust_cfg(tmp_path, "full", teacher, *args, "max_iterations=4"))
     assert full["iteration"] == 4
     part = run(robust_cfg(tmp_path, "part", teacher, *args, "max_iterations=2"))

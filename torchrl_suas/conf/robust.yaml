@@ -52,5 +52,6 @@ curriculum:
 - 0.5
 curriculum_mode: staged
 attack: first_order
+attack_target: teacher
 kappa_dg: 60.0
 warm_start: false

@@ -11,15 +11,19 @@ import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from torchrl_suas.evaluation.suite import TARGETS
 from torchrl_suas.models import SUASActorCriticConfig
 from torchrl_suas.runs.config import ConfigError, RecipeConfig, check, check_backend, check_loadable, checkpoint_path
 from torchrl_suas.training.schedules import ENTROPY_SCHEDULES
+from torchrl_suas.transforms.attacks import ATTACKS
 
-__all__ = ["TrainConfig", "RobustConfig", "CollectorConfig", "PAPER_CURRICULUM", "CURRICULUM_MODES"]
+__all__ = ["TrainConfig", "RobustConfig", "CollectorConfig", "PAPER_CURRICULUM", "CURRICULUM_MODES", "ATTACK_TARGETS"]
 
 #: The R values of the paper's phase-2 curriculum (Algorithm 1, line 7).
 PAPER_CURRICULUM = (0.0, 0.05, 0.15, 0.25, 0.35, 0.5)
 CURRICULUM_MODES = ("staged", "sampled")
+#: Whose critic the phase-2 adversary differentiates (:mod:`torchrl_suas.training.adversary`).
+ATTACK_TARGETS = ("teacher", "policy_critic")
 
 
 @dataclass
@@ -181,6 +185,8 @@ class RobustConfig(TrainConfig):
     inv_grad_through_clean: see :class:`~torchrl_suas.losses.RobustClipPPOLoss` (default true).
     curriculum: the R values (paper: 0, 0.05, 0.15, 0.25, 0.35, 0.5); curriculum_mode staged|sampled.
     attack: the training adversary (paper: first_order); kappa_dg: kappa of d_g in metres (ours: 60).
+    attack_target: whose critic ``attack`` differentiates: ``teacher`` (paper, frozen) or ``policy_critic``
+        (*ours*: the critic being trained, :mod:`torchrl_suas.training.adversary`; first_order or pgd).
     warm_start: initialise (theta, phi) from the teacher instead of fresh weights.
     """
 
@@ -191,6 +197,7 @@ class RobustConfig(TrainConfig):
     curriculum: list = field(default_factory=lambda: list(PAPER_CURRICULUM))
     curriculum_mode: str = "staged"
     attack: str = "first_order"
+    attack_target: str = "teacher"
     kappa_dg: float = 60.0
     warm_start: bool = False
 
@@ -211,6 +218,13 @@ class RobustConfig(TrainConfig):
         check(self.curriculum_mode in CURRICULUM_MODES, "curriculum_mode", "staged or sampled",
               self.curriculum_mode)
         check(self.kappa_dg >= 0, "kappa_dg", ">= 0 m", self.kappa_dg)
+        check(self.attack in ATTACKS, "attack", f"one of {sorted(ATTACKS)}", self.attack)
+        check(self.attack_target in ATTACK_TARGETS, "attack_target", " or ".join(ATTACK_TARGETS), self.attack_target)
+        if self.attack_target == "policy_critic":
+            check("policy_critic" in TARGETS.get(self.attack, ()), "attack",
+                  "a critic attack (first_order or pgd) with attack_target=policy_critic", self.attack)
+            check(self.collector.backend == "local", "collector.backend",
+                  "local with attack_target=policy_critic (the attack reads the learner's critic)", self.collector.backend)
         check(self.collector_workers == 1, "collector_workers",
               "1 (the curriculum sets corruption_prob on the collector's env in this process)", self.collector_workers)
 
