@@ -1,6 +1,4 @@
-"""Cross-seed statistics (torchrl_suas.analysis.stats): hand-computed cases and rliable agreement."""
-
-import warnings
+"""Cross-seed statistics (torchrl_suas.analysis.stats): hand-computed cases and invariants."""
 
 import numpy as np
 import pytest
@@ -35,23 +33,31 @@ def test_probability_of_improvement_by_hand():
     assert same["p"] == same["p_lo"] == same["p_hi"] == 0.5
 
 
-def test_bootstrap_matches_rliable():
-    """The vectorised resampling is rliable's StratifiedBootstrap(task_bootstrap=True): same point
-    estimates, and CIs within Monte-Carlo error of rliable's own."""
-    from rliable import library, metrics
+def test_a_training_runs_effect_shared_by_its_episodes_widens_the_interval():
+    """Two training runs, one with 0 and one with 10 NMACs in each of its 100 episodes: a replicate
+    draws the runs (0, 0), (0, 10), (10, 0) or (10, 10), so its mean is 0, 5 or 10 with probabilities
+    1/4, 1/2, 1/4, and the 95% interval is [0, 10]. Redrawing the runs per episode column (rliable's
+    StratifiedBootstrap) would give about 5 +- 1 and hide that only two runs were seen. P(X < Y)
+    against two runs of 5: X's replicate is both runs of 0 (P = 1), both of 10 (0) or one each (1/2)."""
+    x = np.repeat([[0.0], [10.0]], 100, axis=1)
+    est = interval_estimates(x, reps=4000)
+    assert est["mean"] == 5.0 and (est["mean_lo"], est["mean_hi"]) == (0.0, 10.0)
+    assert (est["iqm_lo"], est["iqm_hi"]) == (0.0, 10.0)
+    p = probability_of_improvement(x, np.full((2, 100), 5.0), reps=4000)
+    assert (p["p"], p["p_lo"], p["p_hi"]) == (0.5, 0.0, 1.0)
 
-    rng = np.random.RandomState(0)
-    scores = rng.poisson(1.0, (5, 60)).astype(float)
-    ours = interval_estimates(scores, reps=5000)
-    np.random.seed(0)  # rliable draws from numpy's global generator
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        point, ci = library.get_interval_estimates(
-            {"a": scores}, lambda x: np.array([metrics.aggregate_iqm(x), metrics.aggregate_mean(x)]),
-            task_bootstrap=True, reps=5000)
-    assert ours["iqm"] == pytest.approx(point["a"][0]) and ours["mean"] == pytest.approx(point["a"][1])
-    assert [ours["iqm_lo"], ours["mean_lo"]] == pytest.approx(ci["a"][0], abs=0.04)
-    assert [ours["iqm_hi"], ours["mean_hi"]] == pytest.approx(ci["a"][1], abs=0.04)
+
+def test_bootstrap_resamples_seeds_once_and_episodes_within_each():
+    """Replicate b is matrix[runs[b, j], tasks[b, j]] row by row (hand-built index), and paired
+    matrices share the draws."""
+    from torchrl_suas.analysis.stats import bootstrap_index, stratified_bootstrap
+
+    m = np.arange(6.0).reshape(2, 3)  # seed 0: 0 1 2, seed 1: 3 4 5
+    runs, tasks = np.array([[1, 1]]), np.array([[[0, 0, 2], [1, 2, 2]]])
+    assert stratified_bootstrap(m, 1, np.random.default_rng(0), (runs, tasks)).tolist() == [[[3, 3, 5], [4, 5, 5]]]
+    runs, tasks = bootstrap_index(2, 3, 50, np.random.default_rng(1))
+    assert runs.shape == (50, 2) and tasks.shape == (50, 2, 3)
+    assert ((runs >= 0) & (runs < 2)).all() and ((tasks >= 0) & (tasks < 3)).all()
 
 
 @settings(max_examples=30, deadline=None)

@@ -1,12 +1,16 @@
 """Statistics of evaluation episodes across training seeds, with rliable (Agarwal et al., 2021).
 
 The unit of an evaluation is one episode of one trained policy (one training seed). For a cell
-(policy, R, action mode, attack) the episodes form a score matrix ``[seeds, episodes]``: rliable's
-``[runs, tasks]``. Every interval here is the percentile bootstrap of rliable's
-``StratifiedBootstrap(task_bootstrap=True)`` (:func:`stratified_bootstrap`): each replicate resamples
-the episode columns with replacement and, within each column, the training seeds with replacement
-(a two-level bootstrap over both sources of variance); point estimates are rliable's metrics. With one training seed it is the plain bootstrap over episodes, and the CI says nothing
-about the spread across training runs.
+(policy, R, action mode, attack) the episodes form a score matrix ``[seeds, episodes]``. Every
+interval here is the percentile bootstrap of :func:`stratified_bootstrap`, a two-level (nested)
+bootstrap: each replicate resamples the training seeds with replacement, once, and then the episodes
+of each drawn seed with replacement. Training runs are the outer unit because every run plays all
+of its episodes (each seed on its own traffic), so a run's good or bad luck is shared by all of
+them. This is not rliable's ``StratifiedBootstrap``, which redraws the runs independently for every
+column (task): for rliable's games, where each task has its own runs, that is right; here it would
+average a run's effect over the episode columns and give intervals that ignore most of the spread
+across training runs. Point estimates are rliable's metrics. With one training seed it is the plain
+bootstrap over episodes, and the CI says nothing about the spread across training runs.
 
 - :func:`interval_estimates`: the IQM and the mean, each with its 95% CI;
 - :func:`probability_of_improvement`: ``P(X has fewer events than Y)`` (rliable's
@@ -24,8 +28,8 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-__all__ = ["CELL", "episode_key", "interval_estimates", "probability_of_improvement", "score_matrix", "strongest", "stratified_bootstrap",
-           "check_unique"]
+__all__ = ["CELL", "bootstrap_index", "check_unique", "episode_key", "interval_estimates", "probability_of_improvement",
+           "score_matrix", "stratified_bootstrap", "strongest"]
 
 #: The columns that identify one evaluated cell of episodes (besides the training seed).
 CELL = ("policy", "R", "action_mode", "attack")
@@ -64,22 +68,24 @@ def score_matrix(rows: Sequence[dict], metric: str) -> np.ndarray:
     return np.array([per_seed[k] for k in per_seed], dtype=np.float64)
 
 
-def stratified_bootstrap(matrix: np.ndarray, reps: int, rng: np.random.Generator,
-                         tasks: np.ndarray | None = None) -> np.ndarray:
-    """``reps`` resamples ``[reps, seeds, episodes]`` of ``matrix`` (``[seeds, episodes]``): rliable's
-    ``StratifiedBootstrap(task_bootstrap=True)``, vectorised over replicates.
+def bootstrap_index(seeds: int, episodes: int, reps: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """The indices of :func:`stratified_bootstrap`: training seeds ``[reps, seeds]`` drawn with
+    replacement, and for each drawn seed its episodes ``[reps, seeds, episodes]`` with replacement."""
+    runs = rng.integers(seeds, size=(reps, seeds))
+    tasks = rng.integers(episodes, size=(reps, seeds, episodes))
+    return runs, tasks
 
-    Each replicate draws episode columns with replacement (``tasks``, ``[reps, episodes]``, when
-    given: shared by paired matrices) and, independently for every drawn column, training seeds
-    with replacement. rliable draws the same indices one replicate at a time in Python (about
-    0.3 ms each, minutes for a suite's summary) and from numpy's global generator whatever
-    ``random_state`` it is given; this one is seeded and takes milliseconds.
+
+def stratified_bootstrap(matrix: np.ndarray, reps: int, rng: np.random.Generator,
+                         index: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    """``reps`` resamples ``[reps, seeds, episodes]`` of ``matrix`` (``[seeds, episodes]``), stratified
+    by training seed: replicate ``b`` is ``matrix[runs[b, j], tasks[b, j, :]]`` for ``j < seeds``
+    (:func:`bootstrap_index`; pass ``index`` to share the draws between paired matrices), vectorised
+    over replicates.
     """
     seeds, episodes = matrix.shape
-    if tasks is None:
-        tasks = rng.integers(episodes, size=(reps, episodes))
-    runs = rng.integers(seeds, size=(reps, seeds, episodes))
-    return matrix[runs, tasks[:, None, :]]
+    runs, tasks = bootstrap_index(seeds, episodes, reps, rng) if index is None else index
+    return matrix[runs[:, :, None], tasks]
 
 
 def _percentile_ci(values: np.ndarray, size: float = 0.95) -> tuple[float, float]:
@@ -123,8 +129,8 @@ def probability_of_improvement(x: np.ndarray, y: np.ndarray, reps: int = 2000, s
     ``x`` and ``y`` are ``[seeds, episodes]`` matrices over the same episodes (column ``e`` is the same
     traffic for both). Per episode, every training run of X is compared with every run of Y (ties
     count 1/2): rliable's ``probability_of_improvement`` on the negated scores, averaged over
-    episodes. The bootstrap resamples the episodes (shared by X and Y: they are paired) and, within
-    each, the training runs of X and of Y independently.
+    episodes. The bootstrap is :func:`stratified_bootstrap`'s; with as many seeds on both sides (seed
+    ``k`` of X and of Y meet the same traffic) X and Y share its draws, so the pairing is kept.
     """
     from rliable import metrics  # imported on first use, as above
 
@@ -133,8 +139,9 @@ def probability_of_improvement(x: np.ndarray, y: np.ndarray, reps: int = 2000, s
         raise ValueError(f"probability_of_improvement: matrices of shapes {x.shape} and {y.shape} "
                          "(expected [seeds, episodes] over the same episodes)")
     rng = np.random.default_rng(seed)
-    tasks = rng.integers(x.shape[1], size=(reps, x.shape[1]))
-    bx, by = stratified_bootstrap(x, reps, rng, tasks), stratified_bootstrap(y, reps, rng, tasks)
+    index = bootstrap_index(*x.shape, reps, rng)
+    bx = stratified_bootstrap(x, reps, rng, index)
+    by = stratified_bootstrap(y, reps, rng, index if y.shape == x.shape else None)
     wins = (by[:, None, :, :] > bx[:, :, None, :]) + 0.5 * (by[:, None, :, :] == bx[:, :, None, :])
     lo, hi = _percentile_ci(wins.mean(axis=(1, 2, 3)))
     return {"p": float(metrics.probability_of_improvement(-x, -y)), "p_lo": lo, "p_hi": hi}
