@@ -43,3 +43,9 @@ R=docs/results/robust-warm-d005-sel-strongest-100
 python tools/selection_reliability.py --splits 200 --windows 0 1 2 --out $R/selection_reliability.csv \
   $(for K in 0 1 2 3 4; do echo seed$K=$R/seed$K; done) --held-out $(for K in 0 1 2 3 4; do echo seed$K=$R/seed$K/heldout; done) \
   > $R/selection_reliability.md
+# The nested-bootstrap intervals of docs/report-tuned.md, "Correction" (the first training of the stage, the same runs'
+# last checkpoints, the selected checkpoints and the selected neither control, side by side):
+python tools/headline.py docs/results/tuned-strongest-100 --add docs/results/robust-warm-d005-strongest-100 \
+  --add docs/results/robust-warm-d005-last-strongest-100 --add docs/results/robust-warm-d005-sel-strongest-100 \
+  --add docs/results/neither-warm-d005-sel-strongest-100 --robust warm_d005_sel --vs warm_d005_last \
+  --vs neither_warm_d005_sel --vs warm_d005
