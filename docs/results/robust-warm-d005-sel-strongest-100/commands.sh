@@ -49,3 +49,6 @@ python tools/headline.py docs/results/tuned-strongest-100 --add docs/results/rob
   --add docs/results/robust-warm-d005-last-strongest-100 --add docs/results/robust-warm-d005-sel-strongest-100 \
   --add docs/results/neither-warm-d005-sel-strongest-100 --robust warm_d005_sel --vs warm_d005_last \
   --vs neither_warm_d005_sel --vs warm_d005
+# the two replications of the warm-start stage (its first training and the retrained runs' last checkpoints):
+python tools/headline.py docs/results/tuned-strongest-100 --add docs/results/robust-warm-d005-strongest-100 \
+  --add docs/results/robust-warm-d005-last-strongest-100 --robust warm_d005 --vs warm_d005_last
