@@ -279,6 +279,19 @@ def _headline():
     return module
 
 
+def test_headline_power_table_by_hand(tmp_path):
+    """``headline.py --power``: the per-seed means 2, 4 and 6 of one (policy, mode) at R = 0.95 have SD 2;
+    a difference of 1 then needs 63 seeds per procedure (tests/test_stats.py pins that number)."""
+    for seed, nmac in enumerate([2.0, 4.0, 6.0]):
+        folder = tmp_path / f"seed{seed}" / "eval"
+        folder.mkdir(parents=True)
+        (folder / "strongest.csv").write_text("policy,train_seed,R,action_mode,strongest_attack,nmac_events\n"
+                                              f"robust,{seed},0.95,greedy,first_order@teacher,{nmac}\n"
+                                              f"robust,{seed},0.0,greedy,first_order@teacher,0.0\n")
+    table = _headline().power_table([tmp_path], delta=1.0)
+    assert table.splitlines()[2:] == ["| robust, greedy | 3 | 4.00 | 2.00 | 63 |"]
+
+
 def test_a_policy_evaluated_alone_joins_a_sweep_of_the_same_traffic(tmp_path, capsys):
     """Rollouts are seeded by their place in the (R, episode) grid, not by the policy, so a policy
     evaluated alone gives the rows it has in a joint sweep (greedy and sampled); ``headline.py --add``

@@ -10,6 +10,7 @@ from torchrl_suas.analysis.stats import (
     interval_estimates,
     probability_of_improvement,
     score_matrix,
+    seeds_needed,
     strongest,
 )
 
@@ -69,6 +70,27 @@ def test_intervals_contain_the_estimate_and_are_seeded(values, seed):
     assert min(values) <= a["mean_lo"] <= a["mean"] + 1e-12 and a["mean"] <= a["mean_hi"] + 1e-12 <= max(values) + 1e-9
     p = probability_of_improvement(m, m[:, ::-1], reps=200, seed=seed)
     assert 0.0 <= p["p_lo"] <= p["p_hi"] <= 1.0
+
+
+def test_seeds_needed_by_hand():
+    """n = 2 (z_0.975 + z_0.8)^2 sd^2 / delta^2 with z_0.975 = 1.95996, z_0.8 = 0.84162:
+    sd = 2, delta = 1: 2 * 2.80158^2 * 4 = 62.79 -> 63; sd = delta: 15.70 -> 16; power 0.5 (z = 0):
+    2 * 1.95996^2 = 7.68 -> 8; no spread still needs two runs."""
+    assert seeds_needed(2.0, 1.0) == 63
+    assert seeds_needed(1.0, 1.0) == 16
+    assert seeds_needed(1.0, 1.0, power=0.5) == 8
+    assert seeds_needed(0.0, 1.0) == 2
+    for bad in ({"sd": 1.0, "delta": 0.0}, {"sd": -1.0, "delta": 1.0}, {"sd": 1.0, "delta": 1.0, "power": 1.0}):
+        with pytest.raises(ValueError, match="seeds_needed"):
+            seeds_needed(**bad)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.floats(0.01, 10.0), st.floats(0.05, 10.0), st.sampled_from([0.5, 2.0, 4.0]))
+def test_seeds_needed_depends_on_the_spread_relative_to_the_difference(sd, delta, scale):
+    """Only sd / delta matters (scaling by a power of two is exact), and more spread needs more seeds."""
+    assert seeds_needed(sd * scale, delta * scale) == seeds_needed(sd, delta)
+    assert seeds_needed(2 * sd, delta) >= seeds_needed(sd, delta)
 
 
 def _row(policy, seed, r, attack, episode, nmac, mode="greedy"):

@@ -1,10 +1,10 @@
 """Headline tables of a ``reproduce ... suite=strongest`` run: the strongest attack, greedy and sampled.
 
-    python tools/headline.py <reproduce run folder> [--add FOLDER ...] [--label tuned] [--robust LABEL] [--vs LABEL ...] [--seeds K ...] [--figure F] [--per-seed]
+    python tools/headline.py <reproduce run folder> [--add FOLDER ...] [--label tuned] [--robust LABEL] [--vs LABEL ...] [--seeds K ...] [--figure F] [--per-seed] [--power DELTA]
 
 reads each finished seed's ``seed<k>/eval/{episodes,summary}.csv``, pools them with
 :func:`~torchrl_suas.analysis.tables.pool_seeds` (what the run writes to ``results_all.csv``: means
-and IQMs with 95% stratified bootstrap CIs over training seeds and episodes, so a partial run works
+and IQMs with 95% nested bootstrap CIs over training seeds, then episodes, so a partial run works
 too), and prints (1) NMAC events per episode, delay and completed flights per (policy, R) under the
 strongest attack and (2) issue 13's targets for ``robust`` (``--robust LABEL``: another evaluated
 policy) with the measured values; ``--per-seed`` adds each training seed's mean NMAC events per
@@ -16,6 +16,9 @@ lacks, e.g. a policy trained later, evaluated alone (so the seeds pooled are the
 ``--vs LABEL`` (repeatable) adds a reference to the probabilities of improvement. ``--seeds K ...``
 pools only those training seeds, e.g. the seeds a reference was trained for: P(improvement) compares
 every training run of a policy with every run of the reference, so both must cover the same seeds.
+``--power DELTA`` adds, per policy and mode, the spread of the per-seed means at R = 0.95 and the
+training seeds per procedure that telling apart two procedures with that spread, whose means differ
+by DELTA NMAC events per episode, needs (:func:`~torchrl_suas.analysis.stats.seeds_needed`).
 """
 
 from __future__ import annotations
@@ -24,9 +27,11 @@ import argparse
 import sys
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from torchrl_suas.analysis.figures import figure_strongest
+from torchrl_suas.analysis.stats import seeds_needed
 from torchrl_suas.analysis.tables import improvements, pool_seeds, read_episodes_csv, read_results_csv
 from torchrl_suas.evaluation.suite import SUITES
 
@@ -82,16 +87,36 @@ def _per_seed(folders: list[Path], seeds=None) -> dict:
             for seed, paths in found.items()}
 
 
-def per_seed_table(folders: list[Path], rs=(0.0, 0.35, 0.95), seeds=None) -> str:
-    """Markdown: one row per (policy, mode), one cell per R listing each training seed's strongest-attack
-    mean NMAC events per episode, in seed order (``seed<k>/eval/strongest.csv``)."""
+def _seed_means(folders: list[Path], seeds=None) -> dict:
+    """``{(policy, mode): {R: [each training seed's strongest-attack mean NMAC events per episode]}}``,
+    in seed order (``seed<k>/eval/strongest.csv``)."""
     rows = {}
     for paths in _seed_files(folders, "strongest.csv", seeds).values():
         for r in _joined(paths, read_results_csv):
             rows.setdefault((r["policy"], r["action_mode"]), {}).setdefault(float(r["R"]), []).append(float(r["nmac_events"]))
+    return rows
+
+
+def per_seed_table(folders: list[Path], rs=(0.0, 0.35, 0.95), seeds=None) -> str:
+    """Markdown: one row per (policy, mode), one cell per R listing each training seed's strongest-attack
+    mean NMAC events per episode, in seed order (``seed<k>/eval/strongest.csv``)."""
+    rows = _seed_means(folders, seeds)
     lines = ["| policy, mode | " + " | ".join(f"R = {r:g}" for r in rs) + " |", "|---|" + "---|" * len(rs)]
     for (policy, mode), by_r in rows.items():
         lines.append(f"| {policy}, {mode} | " + " | ".join(", ".join(f"{v:.2f}" for v in by_r.get(r, [])) for r in rs) + " |")
+    return "\n".join(lines)
+
+
+def power_table(folders: list[Path], delta: float, r: float = 0.95, seeds=None) -> str:
+    """Markdown: per (policy, mode), the standard deviation of the training seeds' strongest-attack means
+    at ``r`` and :func:`~torchrl_suas.analysis.stats.seeds_needed` for a difference of ``delta``."""
+    lines = [f"| policy, mode | seeds | mean | SD across seeds | seeds per procedure for a difference of {delta:g} |",
+             "|---|---|---|---|---|"]
+    for (policy, mode), by_r in _seed_means(folders, seeds).items():
+        values = np.asarray(by_r.get(r, []))
+        if len(values) >= 2:
+            sd = float(values.std(ddof=1))
+            lines.append(f"| {policy}, {mode} | {len(values)} | {values.mean():.2f} | {sd:.2f} | {seeds_needed(sd, delta)} |")
     return "\n".join(lines)
 
 
@@ -119,6 +144,9 @@ def main() -> None:
     parser.add_argument("--robust", default="robust", help="the policy label the targets are checked for")
     parser.add_argument("--seeds", type=int, nargs="+", metavar="K", help="pool only these training seeds")
     parser.add_argument("--per-seed", action="store_true", help="also print each training seed's strongest-attack means")
+    parser.add_argument("--power", type=float, metavar="DELTA",
+                        help="also print, at R = 0.95, the spread of each policy's per-seed means and the training "
+                             "seeds per procedure that telling apart a difference of DELTA NMAC/episode needs")
     parser.add_argument("--figure", type=Path,
                         help="also draw safety against R under the strongest attack "
                              "(nominal, robust, --robust, neither, --vs)")
@@ -153,6 +181,10 @@ def main() -> None:
     if args.per_seed:
         print("\nMean NMAC events per episode under the strongest attack, one value per training seed\n")
         print(per_seed_table(folders, seeds=args.seeds))
+    if args.power is not None:
+        print("\nSpread across training runs at R = 0.95 (strongest attack; seeds needed: two-sided test at 0.05 "
+              "with power 0.8, stats.seeds_needed)\n")
+        print(power_table(folders, args.power, seeds=args.seeds))
     references = sorted({k[0] for k in better}, key=candidates.index)
     if references:
         print(f"\nP({robust} has fewer NMAC events than the reference) [95% CI], strongest attack\n")

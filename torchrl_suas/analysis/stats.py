@@ -16,7 +16,9 @@ bootstrap over episodes, and the CI says nothing about the spread across trainin
 - :func:`probability_of_improvement`: ``P(X has fewer events than Y)`` (rliable's
   Mann-Whitney-based estimator on negated scores: ties count one half), with its CI;
 - :func:`strongest`: per (policy, training seed, R, action mode), the attack of the suite with the
-  most NMAC events per episode.
+  most NMAC events per episode;
+- :func:`seeds_needed`: how many training seeds per procedure a comparison needs, from the spread of
+  the per-seed means (a planning figure).
 
 Bootstraps are seeded (``seed``), so every table is reproducible.
 """
@@ -24,12 +26,13 @@ Bootstraps are seeded (``seed``), so every table is reproducible.
 from __future__ import annotations
 
 import math
+from statistics import NormalDist
 from typing import Iterable, Sequence
 
 import numpy as np
 
 __all__ = ["CELL", "bootstrap_index", "check_unique", "episode_key", "interval_estimates", "probability_of_improvement",
-           "score_matrix", "stratified_bootstrap", "strongest"]
+           "score_matrix", "seeds_needed", "stratified_bootstrap", "strongest"]
 
 #: The columns that identify one evaluated cell of episodes (besides the training seed).
 CELL = ("policy", "R", "action_mode", "attack")
@@ -168,3 +171,29 @@ def strongest(rows: Sequence[dict], order: Sequence[str], metric: str = "nmac_ev
         means = {a: per_attack[a][0] / per_attack[a][1] for a in ranked}
         out[key] = max(ranked, key=lambda a: (means[a], -ranked.index(a)))
     return out
+
+
+def seeds_needed(sd: float, delta: float, alpha: float = 0.05, power: float = 0.8) -> int:
+    """Training seeds per procedure to tell apart two procedures whose per-seed means differ by ``delta``.
+
+    The two-sided two-sample z-test at level ``alpha`` with the given ``power``, when the per-seed
+    means of each procedure have standard deviation ``sd``:
+    ``n = 2 (z_{1 - alpha/2} + z_{power})^2 sd^2 / delta^2``, rounded up. It treats the per-seed
+    means as normal and ignores the episode noise within a seed, so it is a lower bound for planning,
+    not a test. It is at least 2: a spread needs two runs.
+
+    Args:
+        sd (float): the standard deviation of the per-seed means (e.g. NMAC events per episode).
+        delta (float): the difference of means to detect, in the same unit; positive.
+        alpha (float): the test's level. Default 0.05.
+        power (float): the probability of detecting ``delta``. Default 0.8.
+
+    Examples:
+        >>> seeds_needed(sd=2.0, delta=1.0)
+        63
+    """
+    if not (delta > 0 and sd >= 0 and 0 < alpha < 1 and 0 < power < 1):
+        raise ValueError(f"seeds_needed: sd={sd}, delta={delta}, alpha={alpha}, power={power} "
+                         "(expected sd >= 0, delta > 0 and alpha, power in (0, 1))")
+    z = NormalDist().inv_cdf(1 - alpha / 2) + NormalDist().inv_cdf(power)
+    return max(2, math.ceil(2 * (z * sd / delta) ** 2))
