@@ -302,14 +302,14 @@ def test_a_policy_evaluated_alone_joins_a_sweep_of_the_same_traffic(tmp_path, ca
         run(parse_config(EvalConfig, args + [f"policies={policies}", f"run_dir={tmp_path / folder / 'seed0' / 'eval'}"]))
     headline = _headline()
     key = lambda r: tuple(sorted((k, str(v)) for k, v in r.items()))  # noqa: E731  (str: nan == nan)
-    joint = headline._per_seed([tmp_path / "joint"])[0]
-    assert list(headline._per_seed([tmp_path / "joint"], seeds=[0])) == [0]
-    assert headline._per_seed([tmp_path / "joint"], seeds=[1]) == {}  # ``--seeds``: only the seeds named
-    joined = headline._per_seed([tmp_path / "a", tmp_path / "b"])[0]
+    joint = headline.per_seed_sweeps([tmp_path / "joint"])[0]
+    assert list(headline.per_seed_sweeps([tmp_path / "joint"], seeds=[0])) == [0]
+    assert headline.per_seed_sweeps([tmp_path / "joint"], seeds=[1]) == {}  # ``--seeds``: only the seeds named
+    joined = headline.per_seed_sweeps([tmp_path / "a", tmp_path / "b"])[0]
     assert {r["policy"] for r in joined[0]} == {"nominal", "robust"}
     assert sorted(map(key, joined[0])) == sorted(map(key, joint[0]))
     assert sorted(map(key, joined[1])) == sorted(map(key, joint[1]))
     run(parse_config(EvalConfig, args + ["policies=[robust]", "eval_seed=7", f"run_dir={tmp_path / 'c' / 'seed0' / 'eval'}"]))
     with pytest.raises(SystemExit) as error:
-        headline._per_seed([tmp_path / "a", tmp_path / "c"])
+        headline.per_seed_sweeps([tmp_path / "a", tmp_path / "c"])
     assert error.value.code == 2 and "c/seed0/eval/config.yaml: eval_seed" in capsys.readouterr().err

@@ -77,7 +77,7 @@ def _joined(paths: list[Path], read) -> list[dict]:
     return rows
 
 
-def _per_seed(folders: list[Path], seeds=None) -> dict:
+def per_seed_sweeps(folders: list[Path], seeds=None) -> dict:
     """``{training seed: (episode rows, summary rows)}`` of every finished ``seed<k>/eval`` sweep (of
     ``seeds`` only, when given)."""
     found = _seed_files(folders, "episodes.csv", seeds)
@@ -126,7 +126,7 @@ def _pooled(folders: list[Path], policy: str, references=("nominal", "robust", "
     ``results_all.csv`` holds once every seed is done: the bootstraps are seeded), and (reference, R,
     mode) -> P(``policy`` has fewer NMAC events than ``reference``) [CI] under each cell's strongest
     attack, for each of ``references``."""
-    _, cells, episodes = pool_seeds(_per_seed(folders, seeds), list(SUITES["strongest"]))
+    _, cells, episodes = pool_seeds(per_seed_sweeps(folders, seeds), list(SUITES["strongest"]))
     strongest = [r for r in episodes if r["attack"] == "strongest"]
     better = {(reference, float(p["R"]), p["action_mode"]): p for reference in references
               if reference != policy for p in improvements(strongest, reference=reference) if p["policy"] == policy}

@@ -93,7 +93,7 @@ def robustness_section(cells: list[dict], rows: list[dict], suite: list[str],
     attacks = [suite[0]] + (["strongest"] if len(suite) > 1 else [])
     modes = list(dict.fromkeys(s["action_mode"] for s in cells))
     order = [p for p in POLICIES if any(s["policy"] == p for s in cells)]
-    out = [f"## Robustness across training seeds {seeds} (95% stratified bootstrap CIs)\n",
+    out = [f"## Robustness across training seeds {seeds} (95% nested bootstrap CIs)\n",
            f"Suite: {', '.join(f'`{a}`' for a in suite)}; `strongest` is, per (policy, training seed, R, action "
            "mode), the entry with the most NMAC events per episode (at R = 0 the first entry). CIs resample training "
            "seeds and episodes (`torchrl_suas.analysis.stats`); with one training seed they cover episode noise only "
