@@ -16,3 +16,7 @@ for K in 0 1 2 3 4; do
     episodes=24 eval_seed=$((20000 + 1000 * K)) workers=2 threads=1 progress=false run_dir=seed$K/eval > seed$K.log 2>&1
   rc=$?; echo "$(date +%T) seed$K rc=$rc" >> chain.log; [ $rc = 0 ] && touch seed$K.done
 done
+# headline.md and fig_strongest.png (nested bootstrap), from /work/main:
+python tools/headline.py docs/results/tuned-candidate-5seeds --robust inv0.1 \
+  --label "tuned preset and the lambda_inv = 0.1 candidate, 5 training seeds, 24 episodes per R:" \
+  --figure docs/results/tuned-candidate-5seeds/fig_strongest.png > docs/results/tuned-candidate-5seeds/headline.md
