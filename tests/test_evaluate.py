@@ -11,6 +11,7 @@ from torchrl_suas.cli import main
 from torchrl_suas.runs.config import ConfigError, parse_config
 from torchrl_suas.analysis.tables import summarise
 from torchrl_suas.recipes.evaluate import EvalConfig, run
+from tiny import load_tool
 
 
 def test_evaluate_writes_outputs(tmp_path):
@@ -269,16 +270,6 @@ def test_resume_runs_only_the_missing_rollouts_and_writes_the_uninterrupted_outp
         parse_config(EvalConfig, args + [f"resume={cut}"])
 
 
-def _headline():
-    """``tools/headline.py`` as a module (a script, not part of the package)."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("headline", Path(__file__).parents[1] / "tools" / "headline.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_headline_power_table_by_hand(tmp_path):
     """``headline.py --power``: the per-seed means 2, 4 and 6 of one (policy, mode) at R = 0.95 have SD 2;
     a difference of 1 then needs 63 seeds per procedure (tests/test_stats.py pins that number)."""
@@ -288,7 +279,7 @@ def test_headline_power_table_by_hand(tmp_path):
         (folder / "strongest.csv").write_text("policy,train_seed,R,action_mode,strongest_attack,nmac_events\n"
                                               f"robust,{seed},0.95,greedy,first_order@teacher,{nmac}\n"
                                               f"robust,{seed},0.0,greedy,first_order@teacher,0.0\n")
-    table = _headline().power_table([tmp_path], delta=1.0)
+    table = load_tool("headline").power_table([tmp_path], delta=1.0)
     assert table.splitlines()[2:] == ["| robust, greedy | 3 | 4.00 | 2.00 | 63 |"]
 
 
@@ -300,7 +291,7 @@ def test_a_policy_evaluated_alone_joins_a_sweep_of_the_same_traffic(tmp_path, ca
             "corruption_probs=[0.0,1.0]", "bootstrap_reps=100", "max_batch=3", "workers=1"]
     for folder, policies in (("joint", "[nominal,robust]"), ("a", "[nominal]"), ("b", "[robust]")):
         run(parse_config(EvalConfig, args + [f"policies={policies}", f"run_dir={tmp_path / folder / 'seed0' / 'eval'}"]))
-    headline = _headline()
+    headline = load_tool("headline")
     key = lambda r: tuple(sorted((k, str(v)) for k, v in r.items()))  # noqa: E731  (str: nan == nan)
     joint = headline.per_seed_sweeps([tmp_path / "joint"])[0]
     assert list(headline.per_seed_sweeps([tmp_path / "joint"], seeds=[0])) == [0]

@@ -5,12 +5,11 @@ import json
 
 import pytest
 
-from pathlib import Path
-
 from torchrl_suas.runs.config import ConfigError, parse_config
 from torchrl_suas.experiments.reproduction import POLICIES
 from torchrl_suas.recipes.reproduce import ReproduceConfig, run
 from torchrl_suas.runs.stages import completed
+from tiny import load_tool
 
 
 def test_quick_reproduction_and_restart(tmp_path):
@@ -238,7 +237,7 @@ def test_results_of_several_runs_combine_across_seeds(tmp_path, capsys):
     assert "across 2 runs" in out and "| 0.50 | 2.00 ± " in out and "| 0.50 | 120 ± " in out
 
 
-def test_reproduce_strongest_suite_across_shipped_seeds(tmp_path, monkeypatch):
+def test_reproduce_strongest_suite_across_shipped_seeds(tmp_path):
     """suite=strongest: every seed's sweep under the whole suite, greedy and sampled; one report
     across the training seeds with bootstrap CIs and P(improvement)."""
     import csv
@@ -265,24 +264,13 @@ def test_reproduce_strongest_suite_across_shipped_seeds(tmp_path, monkeypatch):
     written = {name: (tmp_path / name).read_bytes() for name in ("results_all.csv", "strongest.csv", "report.md")}
     (tmp_path / "results_all.csv").write_text("stale\n")
     (tmp_path / "report.md").write_text(report.replace("| strongest | sampled |", "| stale | sampled |"))
-    repool = _tool("repool", monkeypatch)
+    repool = load_tool("repool")
     repool.repool(tmp_path)
     assert {name: (tmp_path / name).read_bytes() for name in written} == written
     (tmp_path / "seed1" / "eval" / "episodes.csv").unlink()
     with pytest.raises(ConfigError, match="seed1/eval/episodes.csv: not found"):
         repool.repool(tmp_path)
 
-
-def _tool(name, monkeypatch):
-    """``tools/<name>.py`` as a module (a script beside its sibling scripts, not part of the package)."""
-    import importlib.util
-
-    tools = Path(__file__).parents[1] / "tools"
-    monkeypatch.syspath_prepend(str(tools))
-    spec = importlib.util.spec_from_file_location(name, tools / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def test_stage_fingerprints_consumed_checkpoints_by_content(tmp_path):

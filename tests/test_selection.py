@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import importlib.util
 import math
 from pathlib import Path
 
@@ -23,7 +22,7 @@ from torchrl_suas.recipes.train import TrainConfig
 from torchrl_suas.recipes.train import run as train_run
 from torchrl_suas.runs.config import parse_config
 
-from tiny import TINY
+from tiny import TINY, load_tool
 
 
 def row(iteration, r, mode, nmac, delay):
@@ -101,13 +100,6 @@ def test_the_choice_is_an_eligible_minimum(candidates):
 
 
 # ------------------------------------------------------------------------------------ the tool
-def _tool(name="select_checkpoint"):
-    spec = importlib.util.spec_from_file_location(name, Path(__file__).parents[1] / "tools" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 EVAL = ["env.horizon=40", "env.n_slots=8", "env.min_headway=2", "env.arrival_rate=0.3", "bootstrap_reps=100",
         "max_batch=4", "device=cpu"]
 
@@ -123,7 +115,7 @@ def test_the_tool_evaluates_every_checkpoint_on_validation_traffic_and_prints_th
     assert training_log_summary(run_dir, up_to=step)["train/iteration"] == (1 + 2) / 2
     assert training_log_summary(run_dir)["train/iteration"] == (1 + 2 + 3 + 4) / 4
     assert training_log(found[0][1])["train/iteration"] == 1.5  # a report's view of that checkpoint
-    tool = _tool()
+    tool = load_tool("select_checkpoint")
     args = ["--run", str(run_dir), "--teacher", str(run_dir), "--eval-seed", "900", "--episodes", "2",
             "--corruption-probs", "0", "0.9", "--attacks", "[first_order@teacher,pgd@policy_critic]",
             "--out", str(tmp_path / "sel"), "--set", *EVAL]
@@ -139,7 +131,7 @@ def test_the_tool_evaluates_every_checkpoint_on_validation_traffic_and_prints_th
     assert printed[-1] == best["path"]
     config = yaml.safe_load((tmp_path / "sel" / "validation" / "config.yaml").read_text())
     assert config["eval_seed"] == 900 and config["attacks"] == ["first_order@teacher", "pgd@policy_critic"]
-    curves = _tool("selection_curves")
+    curves = load_tool("selection_curves")
     assert read_selection(tmp_path / "sel")[1] == int(best["iteration"])
     assert curves.main(["--out", str(tmp_path / "fig.png"), f"seed0={tmp_path / 'sel'}"]) == 0
     assert (tmp_path / "fig.png").stat().st_size > 0
@@ -154,7 +146,7 @@ def test_the_tool_evaluates_every_checkpoint_on_validation_traffic_and_prints_th
     assert tool.main(["--run", str(tmp_path / "missing"), *args[2:]]) == 2
     assert "has no checkpoints" in capsys.readouterr().err
     # the split-half study reads the validation sweep's episodes (2 here: halves of one episode)
-    assert _tool("selection_reliability").main(["--splits", "2", f"seed0={tmp_path / 'sel'}",
+    assert load_tool("selection_reliability").main(["--splits", "2", f"seed0={tmp_path / 'sel'}",
                                                 "--held-out", f"seed0={tmp_path / 'sel'}"]) == 0
     assert "transfer: held-out scores of the validation choice" in capsys.readouterr().out
 
@@ -183,7 +175,7 @@ def test_split_half_study_scores_each_rule_on_the_held_out_half(tmp_path, capsys
     # it10 is always safe; it20 has 1 NMAC/episode at R = 0.95 under attack b only
     folder = _validation_folder(tmp_path / "sel", lambda it, r, mode, attack, e:
                                 float(it == 20 and r == 0.95 and attack == "b@policy_critic"))
-    tool = _tool("selection_reliability")
+    tool = load_tool("selection_reliability")
     rows = read_episodes_csv(folder / "validation" / "episodes.csv")
     out = tool.study(rows, tool.attack_order(folder / "validation" / "config.yaml"), splits=5, windows=[0, 1],
                      max_delay=60.0, rng=np.random.default_rng(0))
@@ -226,7 +218,7 @@ def test_no_rule_beats_the_oracle_on_the_held_out_half(counts, window):
     with tempfile.TemporaryDirectory() as tmp:
         episode_rows = iter(counts)  # one count per written row: 2 checkpoints x 2 R x 2 modes x 2 attacks x 4 episodes
         folder = _validation_folder(Path(tmp) / "sel", lambda *key: float(next(episode_rows)))
-        tool = _tool("selection_reliability")
+        tool = load_tool("selection_reliability")
         out = tool.study(read_episodes_csv(folder / "validation" / "episodes.csv"), ["a@teacher", "b@policy_critic"],
                          splits=4, windows=[0, window], max_delay=60.0, rng=np.random.default_rng(1))
     assert all(out["oracle"] <= out[k] + 1e-12 for k in ("w0", f"w{window}", "last", "random"))

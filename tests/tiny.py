@@ -1,4 +1,9 @@
-"""What the training tests share: a CI-sized scenario and a bit-for-bit comparison of checkpoint states."""
+"""What the tests share: a CI-sized scenario, a bit-for-bit comparison of checkpoint states, and the
+scripts of ``tools/`` as modules."""
+
+import importlib.util
+import sys
+from pathlib import Path
 
 import torch
 
@@ -30,3 +35,17 @@ def assert_state_equal(a, b):
             assert_state_equal(x, y)
     else:
         assert a == b
+
+
+TOOLS = Path(__file__).parents[1] / "tools"
+
+
+def load_tool(name):
+    """``tools/<name>.py`` as a module (a script, not part of the package; ``tools/`` on the path, as
+    when it runs, so that a script can import its sibling)."""
+    if str(TOOLS) not in sys.path:
+        sys.path.append(str(TOOLS))
+    spec = importlib.util.spec_from_file_location(name, TOOLS / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
