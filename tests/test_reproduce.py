@@ -237,7 +237,7 @@ def test_results_of_several_runs_combine_across_seeds(tmp_path, capsys):
     assert "across 2 runs" in out and "| 0.50 | 2.00 ± " in out and "| 0.50 | 120 ± " in out
 
 
-def test_reproduce_strongest_suite_across_shipped_seeds(tmp_path):
+def test_reproduce_strongest_suite_across_shipped_seeds(tmp_path, capsys):
     """suite=strongest: every seed's sweep under the whole suite, greedy and sampled; one report
     across the training seeds with bootstrap CIs and P(improvement)."""
     import csv
@@ -261,16 +261,22 @@ def test_reproduce_strongest_suite_across_shipped_seeds(tmp_path):
     with pytest.raises(Exception, match="suite"):
         parse_config(ReproduceConfig, ["suite=banana"])
     # tools/repool.py rebuilds the pooled tables and the report's robustness section from the kept sweeps
-    written = {name: (tmp_path / name).read_bytes() for name in ("results_all.csv", "strongest.csv", "report.md")}
-    (tmp_path / "results_all.csv").write_text("stale\n")
+    written = {name: (tmp_path / name).read_text() for name in ("results_all.csv", "strongest.csv", "report.md")}
+    heading = "## Robustness across training seeds [0, 1] (95% nested bootstrap CIs)\n\n"
+    assert heading in written["report.md"]
+    for name in ("results_all.csv", "strongest.csv"):
+        (tmp_path / name).write_text("stale\n")
     (tmp_path / "report.md").write_text(report.replace("| strongest | sampled |", "| stale | sampled |"))
     repool = load_tool("repool")
-    repool.repool(tmp_path)
-    assert {name: (tmp_path / name).read_bytes() for name in written} == written
-    (tmp_path / "seed1" / "eval" / "episodes.csv").unlink()
-    with pytest.raises(ConfigError, match="seed1/eval/episodes.csv: not found"):
+    assert repool.main([str(tmp_path)]) == 0
+    written["report.md"] = written["report.md"].replace(heading, heading + repool.RECOMPUTED)
+    assert {name: (tmp_path / name).read_text() for name in written} == written
+    (tmp_path / "seed1" / "eval" / "summary.csv").unlink()
+    assert repool.main([str(tmp_path)]) == 2
+    assert "seed1/eval/summary.csv: not found" in capsys.readouterr().err
+    (tmp_path / "config.yaml").write_text("pretrained: [")
+    with pytest.raises(ConfigError, match="config.yaml: not YAML"):
         repool.repool(tmp_path)
-
 
 
 def test_stage_fingerprints_consumed_checkpoints_by_content(tmp_path):

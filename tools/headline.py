@@ -17,8 +17,8 @@ lacks, e.g. a policy trained later, evaluated alone (so the seeds pooled are the
 pools only those training seeds, e.g. the seeds a reference was trained for: P(improvement) compares
 every training run of a policy with every run of the reference, so both must cover the same seeds.
 ``--power DELTA`` adds, per policy and mode, the spread of the per-seed means at R = 0.95 and the
-training seeds per procedure that telling apart two procedures with that spread, whose means differ
-by DELTA NMAC events per episode, needs (:func:`~torchrl_suas.analysis.stats.seeds_needed`).
+training seeds per procedure needed to tell apart two procedures with that spread whose means differ
+by DELTA NMAC events per episode (:func:`~torchrl_suas.analysis.stats.seeds_needed`).
 """
 
 from __future__ import annotations
@@ -113,10 +113,13 @@ def power_table(folders: list[Path], delta: float, r: float = 0.95, seeds=None) 
     lines = [f"| policy, mode | seeds | mean | SD across seeds | seeds per procedure for a difference of {delta:g} |",
              "|---|---|---|---|---|"]
     for (policy, mode), by_r in _seed_means(folders, seeds).items():
-        values = np.asarray(by_r.get(r, []))
+        values = np.asarray(by_r.get(r, []), dtype=float)
+        values = values[np.isfinite(values)]
         if len(values) >= 2:
             sd = float(values.std(ddof=1))
             lines.append(f"| {policy}, {mode} | {len(values)} | {values.mean():.2f} | {sd:.2f} | {seeds_needed(sd, delta)} |")
+    if len(lines) == 2:
+        return f"No (policy, mode) has two or more training seeds at R = {r:g}."
     return "\n".join(lines)
 
 
@@ -146,7 +149,7 @@ def main() -> None:
     parser.add_argument("--per-seed", action="store_true", help="also print each training seed's strongest-attack means")
     parser.add_argument("--power", type=float, metavar="DELTA",
                         help="also print, at R = 0.95, the spread of each policy's per-seed means and the training "
-                             "seeds per procedure that telling apart a difference of DELTA NMAC/episode needs")
+                             "seeds per procedure needed to tell apart a difference of DELTA NMAC/episode")
     parser.add_argument("--figure", type=Path,
                         help="also draw safety against R under the strongest attack "
                              "(nominal, robust, --robust, neither, --vs)")

@@ -57,8 +57,10 @@ def main() -> None:
     parser.add_argument("--extra", nargs="*", default=[], metavar="KEY=VALUE", help="more fields of <name>.json")
     args = parser.parse_args()
     extra = dict(item.split("=", 1) for item in args.extra)
-    extra.setdefault("shipped_by_commit", subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True,
-                                                         text=True).stdout.strip())
+    commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                            cwd=Path(__file__).resolve().parent).stdout.strip()  # the commit of this code
+    if commit:
+        extra.setdefault("shipped_by_commit", commit)
     print(export_policy(args.checkpoint, args.name, args.command, extra))
 
 

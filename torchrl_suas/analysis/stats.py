@@ -186,14 +186,15 @@ def seeds_needed(sd: float, delta: float, alpha: float = 0.05, power: float = 0.
         sd (float): the standard deviation of the per-seed means (e.g. NMAC events per episode).
         delta (float): the difference of means to detect, in the same unit; positive.
         alpha (float): the test's level. Default 0.05.
-        power (float): the probability of detecting ``delta``. Default 0.8.
+        power (float): the probability of detecting ``delta``, in [0.5, 1). Default 0.8.
 
     Examples:
         >>> seeds_needed(sd=2.0, delta=1.0)
         63
     """
-    if not (delta > 0 and sd >= 0 and 0 < alpha < 1 and 0 < power < 1):
+    if not (math.isfinite(sd) and sd >= 0 and math.isfinite(delta) and delta > 0 and 0 < alpha < 1
+            and 0.5 <= power < 1):
         raise ValueError(f"seeds_needed: sd={sd}, delta={delta}, alpha={alpha}, power={power} "
-                         "(expected sd >= 0, delta > 0 and alpha, power in (0, 1))")
+                         "(expected finite sd >= 0 and delta > 0, alpha in (0, 1), power in [0.5, 1))")
     z = NormalDist().inv_cdf(1 - alpha / 2) + NormalDist().inv_cdf(power)
     return max(2, math.ceil(2 * (z * sd / delta) ** 2))
