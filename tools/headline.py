@@ -154,6 +154,8 @@ def main() -> None:
                         help="also draw safety against R under the strongest attack "
                              "(nominal, robust, --robust, neither, --vs)")
     args = parser.parse_args()
+    if args.power is not None and not args.power > 0:
+        parser.error(f"--power: {args.power} (expected a difference > 0, in NMAC events per episode)")
     robust = args.robust
     folders = [args.folder, *args.add]
     candidates = ("nominal", "robust", "neither", *args.vs)
