@@ -3,15 +3,16 @@
     python tools/repool.py <reproduce run folder>
 
 reads the folder's ``config.yaml`` and every ``seed<k>/eval/{config.yaml,episodes.csv,summary.csv}``
-(the files a reproduction keeps, e.g. in ``docs/results/paper-strongest-5``), pools them as
-``reproduce`` does (:func:`~torchrl_suas.analysis.tables.pool_seeds`, with the current
-:mod:`torchrl_suas.analysis.stats`), rewrites ``results_all.csv`` and ``strongest.csv``, and replaces the report's "Robustness
-across training seeds" section with :func:`~torchrl_suas.experiments.report.robustness_section` of
-the pooled cells, under a line saying so. The sweeps themselves, the paper-protocol tables
-(``results.csv``: mean and std over episodes), the figures (``python tools/headline.py <folder>
---figure <folder>/figures/fig_strongest.png`` redraws the strongest attack's) and the rest of
-``report.md`` (its command and versions are the run's) stay as they are. This is for a run whose training stages are not kept
-(``reproduce`` would run its sweeps again), after a change to the statistics; it needs
+(the files a reproduction keeps, e.g. in ``docs/results/paper-strongest-5``), pools them and rewrites
+``results_all.csv`` and ``strongest.csv`` as ``reproduce`` does
+(:func:`~torchrl_suas.recipes.reproduce.write_pooled`, with the current
+:mod:`torchrl_suas.analysis.stats`), and replaces the report's "Robustness across training seeds"
+section with :func:`~torchrl_suas.experiments.report.robustness_section` of the pooled cells, under
+a line saying so. The sweeps themselves, the paper-protocol tables (``results.csv``: mean and std
+over episodes), the figures (``python tools/headline.py <folder> --figure
+<folder>/figures/fig_strongest.png`` redraws the strongest attack's) and the rest of ``report.md``
+(its command and versions are the run's) stay as they are. This is for a run whose training stages
+are not kept (``reproduce`` would run its sweeps again), after a change to the statistics; it needs
 ``pretrained=true``, whose policies (for the entropy table) are the shipped ones. Bad input: one line
 naming the file, exit 2, before anything is written.
 """
@@ -26,10 +27,10 @@ from pathlib import Path
 import yaml
 
 from headline import per_seed_sweeps
-from torchrl_suas.analysis.tables import pool_seeds, write_csv
 from torchrl_suas.evaluation.suite import SUITES
 from torchrl_suas.experiments.report import robustness_section
 from torchrl_suas.experiments.reproduction import ReproduceConfig, shipped_policies
+from torchrl_suas.recipes.reproduce import write_pooled
 from torchrl_suas.runs.config import ConfigError, parse_config, with_added_defaults
 
 SECTION = re.compile(r"^## Robustness across training seeds", re.MULTILINE)
@@ -72,11 +73,9 @@ def repool(folder: Path) -> Path:
     except KeyError as err:
         raise ConfigError(f"{folder}: a seed's episodes.csv or summary.csv lacks the column {err}") from None
     suite = list(SUITES[cfg.suite])
-    table, cells, pooled = pool_seeds(per_seed, suite)
+    cells, pooled = write_pooled(folder, per_seed, suite)
     section = robustness_section(cells, pooled, suite, {seed: shipped_policies(cfg, seed) for seed in seeds})
     heading, _, body = section.partition("\n")
-    write_csv(folder / "results_all.csv", cells)
-    write_csv(folder / "strongest.csv", table)
     report.write_text(text[:start.start()] + heading + "\n\n" + RECOMPUTED + body.lstrip("\n")
                       + (text[end.start() - 1:] if end else ""))
     return report

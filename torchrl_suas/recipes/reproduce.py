@@ -46,6 +46,16 @@ def run(cfg: ReproduceConfig) -> dict:
         return _reproduce(cfg, root)
 
 
+def write_pooled(root: Path, per_seed: dict, suite: list[str]) -> tuple[list[dict], list[dict]]:
+    """Pool the per-seed sweeps (:func:`~torchrl_suas.analysis.tables.pool_seeds`), write
+    ``results_all.csv`` (every cell across seeds) and ``strongest.csv`` (per seed, the strongest attack)
+    into ``root``, and return the cells and the pooled episode rows."""
+    table, cells, pooled = pool_seeds(per_seed, suite)
+    write_csv(root / "results_all.csv", cells)
+    write_csv(root / "strongest.csv", table)
+    return cells, pooled
+
+
 def _reproduce(cfg: ReproduceConfig, root: Path) -> dict:
     seeds = [int(s) for s in cfg.resolved("seeds")]
     given = {seed: shipped_policies(cfg, seed) if cfg.pretrained else {} for seed in seeds}
@@ -57,9 +67,7 @@ def _reproduce(cfg: ReproduceConfig, root: Path) -> dict:
         per_seed[seed] = (read_episodes_csv(records[-1]["result"]["episodes_csv"]), records[-1]["result"]["summary"])
     progress.close()
     suite = list(SUITES[cfg.suite])  # the entries SUITE_PROTOCOLS[cfg.suite] resolves to
-    table, cells, pooled = pool_seeds(per_seed, suite)
-    write_csv(root / "results_all.csv", cells)
-    write_csv(root / "strongest.csv", table)
+    cells, pooled = write_pooled(root, per_seed, suite)
     summary = [s for s in cells if (s["action_mode"], s["attack"]) == ("greedy", suite[0])]  # the paper's protocol
     report.write_results_csv(summary, root / "results.csv")
     (root / "results.md").write_text(report.results_table(summary) + "\n")
