@@ -283,6 +283,22 @@ def test_headline_power_table_by_hand(tmp_path):
     assert table.splitlines()[2:] == ["| robust, greedy | 3 | 4.00 | 2.00 | 63 |"]
 
 
+def test_headline_paired_power_table_by_hand(tmp_path):
+    """``headline.py --power`` seed by seed: robust 2, 4, 6 against neither 3, 4, 7 at R = 0.95 differ by
+    -1, 0, -1 (mean -0.67, SD 0.577); the paired test needs 2.80158^2 * 0.577^2 = 2.62 -> 3 pairs; the
+    correlation is 8 / sqrt(8 * 8.667) = 0.96. Seed 3, where neither was not evaluated, is left out."""
+    rows = {0: (2.0, 3.0), 1: (4.0, 4.0), 2: (6.0, 7.0), 3: (100.0, None)}
+    for seed, (robust, neither) in rows.items():
+        folder = tmp_path / f"seed{seed}" / "eval"
+        folder.mkdir(parents=True)
+        text = "policy,train_seed,R,action_mode,strongest_attack,nmac_events\n"
+        text += f"robust,{seed},0.95,greedy,first_order@teacher,{robust}\n"
+        text += "" if neither is None else f"neither,{seed},0.95,greedy,first_order@teacher,{neither}\n"
+        (folder / "strongest.csv").write_text(text)
+    table = load_tool("headline").paired_power_table([tmp_path], "robust", ["robust", "neither"], delta=1.0)
+    assert table.splitlines()[2:] == ["| robust - neither, greedy | 3 | -0.67 | 0.58 | 0.96 | 3 |"]
+
+
 def test_a_policy_evaluated_alone_joins_a_sweep_of_the_same_traffic(tmp_path, capsys):
     """Rollouts are seeded by their place in the (R, episode) grid, not by the policy, so a policy
     evaluated alone gives the rows it has in a joint sweep (greedy and sampled); ``headline.py --add``

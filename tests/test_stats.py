@@ -80,6 +80,9 @@ def test_seeds_needed_by_hand():
     assert seeds_needed(1.0, 1.0) == 16
     assert seeds_needed(1.0, 1.0, power=0.5) == 8
     assert seeds_needed(0.0, 1.0) == 2
+    # paired, sd of the differences = 2: 2.80158^2 * 4 = 31.40 -> 32; sd = 0.5: 1.96 -> 2
+    assert seeds_needed(2.0, 1.0, paired=True) == 32
+    assert seeds_needed(0.5, 1.0, paired=True) == 2
     for bad in ({"sd": 1.0, "delta": 0.0}, {"sd": -1.0, "delta": 1.0}, {"sd": float("inf"), "delta": 1.0},
                 {"sd": 1.0, "delta": 1.0, "power": 1.0}, {"sd": 1.0, "delta": 1.0, "power": 0.01}):
         with pytest.raises(ValueError, match="seeds_needed"):

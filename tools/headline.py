@@ -18,7 +18,9 @@ pools only those training seeds, e.g. the seeds a reference was trained for: P(i
 every training run of a policy with every run of the reference, so both must cover the same seeds.
 ``--power DELTA`` adds, per policy and mode, the spread of the per-seed means at R = 0.95 and the
 training seeds per procedure needed to tell apart two procedures with that spread whose means differ
-by DELTA NMAC events per episode (:func:`~torchrl_suas.analysis.stats.seeds_needed`).
+by DELTA NMAC events per episode (:func:`~torchrl_suas.analysis.stats.seeds_needed`), and the same
+for ``--robust`` against each reference seed by seed (a paired design: seed k of two procedures shares
+its teacher, training seed and traffic).
 """
 
 from __future__ import annotations
@@ -88,12 +90,12 @@ def per_seed_sweeps(folders: list[Path], seeds=None) -> dict:
 
 
 def _seed_means(folders: list[Path], seeds=None) -> dict:
-    """``{(policy, mode): {R: [each training seed's strongest-attack mean NMAC events per episode]}}``,
-    in seed order (``seed<k>/eval/strongest.csv``)."""
+    """``{(policy, mode): {R: {training seed: its strongest-attack mean NMAC events per episode}}}``, in
+    seed order (``seed<k>/eval/strongest.csv``)."""
     rows = {}
-    for paths in _seed_files(folders, "strongest.csv", seeds).values():
+    for seed, paths in _seed_files(folders, "strongest.csv", seeds).items():
         for r in _joined(paths, read_results_csv):
-            rows.setdefault((r["policy"], r["action_mode"]), {}).setdefault(float(r["R"]), []).append(float(r["nmac_events"]))
+            rows.setdefault((r["policy"], r["action_mode"]), {}).setdefault(float(r["R"]), {})[seed] = float(r["nmac_events"])
     return rows
 
 
@@ -103,7 +105,8 @@ def per_seed_table(folders: list[Path], rs=(0.0, 0.35, 0.95), seeds=None) -> str
     rows = _seed_means(folders, seeds)
     lines = ["| policy, mode | " + " | ".join(f"R = {r:g}" for r in rs) + " |", "|---|" + "---|" * len(rs)]
     for (policy, mode), by_r in rows.items():
-        lines.append(f"| {policy}, {mode} | " + " | ".join(", ".join(f"{v:.2f}" for v in by_r.get(r, [])) for r in rs) + " |")
+        lines.append(f"| {policy}, {mode} | " + " | ".join(", ".join(f"{v:.2f}" for v in by_r.get(r, {}).values())
+                                                          for r in rs) + " |")
     return "\n".join(lines)
 
 
@@ -113,13 +116,41 @@ def power_table(folders: list[Path], delta: float, r: float = 0.95, seeds=None) 
     lines = [f"| policy, mode | seeds | mean | SD across seeds | seeds per procedure for a difference of {delta:g} |",
              "|---|---|---|---|---|"]
     for (policy, mode), by_r in _seed_means(folders, seeds).items():
-        values = np.asarray(by_r.get(r, []), dtype=float)
+        values = np.asarray(list(by_r.get(r, {}).values()), dtype=float)
         values = values[np.isfinite(values)]
         if len(values) >= 2:
             sd = float(values.std(ddof=1))
             lines.append(f"| {policy}, {mode} | {len(values)} | {values.mean():.2f} | {sd:.2f} | {seeds_needed(sd, delta)} |")
     if len(lines) == 2:
         return f"No (policy, mode) has two or more training seeds at R = {r:g}."
+    return "\n".join(lines)
+
+
+def paired_power_table(folders: list[Path], policy: str, references, delta: float, r: float = 0.95,
+                       seeds=None) -> str:
+    """Markdown: per (reference, mode), the training seeds ``policy`` and the reference share, the mean and
+    standard deviation of their per-seed differences of strongest-attack means at ``r`` (``policy``
+    minus reference), the correlation of the two across seeds, and the pairs
+    :func:`~torchrl_suas.analysis.stats.seeds_needed` (``paired=True``) asks for a difference of ``delta``.
+    Seed k of two procedures shares its teacher, training seed and evaluation traffic, so the
+    comparison can be made seed by seed."""
+    means = _seed_means(folders, seeds)
+    lines = [f"| {policy} - reference, mode | pairs | mean difference | SD of differences | correlation "
+             f"| pairs for a difference of {delta:g} |", "|---|---|---|---|---|---|"]
+    for reference in references:
+        for mode in ("greedy", "sampled"):
+            mine, theirs = (means.get((p, mode), {}).get(r, {}) for p in (policy, reference))
+            shared = [k for k in mine if k in theirs and np.isfinite(mine[k]) and np.isfinite(theirs[k])]
+            if reference == policy or len(shared) < 2:
+                continue
+            a, b = (np.asarray([x[k] for k in shared]) for x in (mine, theirs))
+            diff = a - b
+            sd = float(diff.std(ddof=1))
+            corr = float(np.corrcoef(a, b)[0, 1]) if a.std() > 0 and b.std() > 0 else float("nan")
+            lines.append(f"| {policy} - {reference}, {mode} | {len(shared)} | {diff.mean():.2f} | {sd:.2f} "
+                         f"| {corr:.2f} | {seeds_needed(sd, delta, paired=True)} |")
+    if len(lines) == 2:
+        return f"No reference shares two or more training seeds with {policy} at R = {r:g}."
     return "\n".join(lines)
 
 
@@ -191,6 +222,10 @@ def main() -> None:
               "with power 0.8, stats.seeds_needed)\n")
         print(power_table(folders, args.power, seeds=args.seeds))
     references = sorted({k[0] for k in better}, key=candidates.index)
+    if args.power is not None and references:
+        print("\nThe same comparisons seed by seed at R = 0.95 (paired: seed k of each shares its teacher and "
+              "traffic; pairs needed: paired two-sided test at 0.05 with power 0.8)\n")
+        print(paired_power_table(folders, robust, references, args.power, seeds=args.seeds))
     if references:
         print(f"\nP({robust} has fewer NMAC events than the reference) [95% CI], strongest attack\n")
         print("| R | mode | " + " | ".join(f"vs {ref}" for ref in references) + " |")

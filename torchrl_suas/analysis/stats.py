@@ -173,7 +173,7 @@ def strongest(rows: Sequence[dict], order: Sequence[str], metric: str = "nmac_ev
     return out
 
 
-def seeds_needed(sd: float, delta: float, alpha: float = 0.05, power: float = 0.8) -> int:
+def seeds_needed(sd: float, delta: float, alpha: float = 0.05, power: float = 0.8, paired: bool = False) -> int:
     """Training seeds per procedure to tell apart two procedures whose per-seed means differ by ``delta``.
 
     The two-sided two-sample z-test at level ``alpha`` with the given ``power``, when the per-seed
@@ -182,19 +182,28 @@ def seeds_needed(sd: float, delta: float, alpha: float = 0.05, power: float = 0.
     means as normal and ignores the episode noise within a seed, so it is a lower bound for planning,
     not a test. It is at least 2: a spread needs two runs.
 
+    With ``paired=True`` the two procedures share their training seeds (the same teacher, seed and
+    evaluation traffic for seed k of each), ``sd`` is the standard deviation of the per-seed
+    *differences*, and the paired z-test needs ``n = (z_{1 - alpha/2} + z_{power})^2 sd^2 / delta^2``
+    pairs: half the unpaired count at the same ``sd``, and fewer still when the seeds' outcomes are
+    correlated (then the differences spread less than each procedure's means).
+
     Args:
         sd (float): the standard deviation of the per-seed means (e.g. NMAC events per episode).
         delta (float): the difference of means to detect, in the same unit; positive.
         alpha (float): the test's level. Default 0.05.
         power (float): the probability of detecting ``delta``, in [0.5, 1). Default 0.8.
+        paired (bool): ``sd`` is the spread of per-seed differences of a paired design. Default False.
 
     Examples:
         >>> seeds_needed(sd=2.0, delta=1.0)
         63
+        >>> seeds_needed(sd=2.0, delta=1.0, paired=True)
+        32
     """
     if not (math.isfinite(sd) and sd >= 0 and math.isfinite(delta) and delta > 0 and 0 < alpha < 1
             and 0.5 <= power < 1):
         raise ValueError(f"seeds_needed: sd={sd}, delta={delta}, alpha={alpha}, power={power} "
                          "(expected finite sd >= 0 and delta > 0, alpha in (0, 1), power in [0.5, 1))")
     z = NormalDist().inv_cdf(1 - alpha / 2) + NormalDist().inv_cdf(power)
-    return max(2, math.ceil(2 * (z * sd / delta) ** 2))
+    return max(2, math.ceil((1 if paired else 2) * (z * sd / delta) ** 2))
