@@ -299,6 +299,17 @@ def test_headline_paired_power_table_by_hand(tmp_path):
     assert table.splitlines()[2:] == ["| robust - neither, greedy | 3 | -0.67 | 0.58 | 0.96 | 3 |"]
 
 
+def test_headline_ratio_table_by_hand():
+    """``headline.py --power``'s ratio table: a policy with half nominal's NMAC events in every episode of
+    both seeds has IQM ratio 0.5 with CI [0.50, 0.50] (the seeds are drawn together); a policy on other
+    training seeds than nominal's is left out."""
+    rows = [{"policy": policy, "train_seed": seed, "R": 0.95, "action_mode": "greedy", "attack": "strongest",
+             "episode": e, "nmac_events": scale * (4 * seed + e + 1)}
+            for policy, scale, seeds in (("nominal", 2.0, (0, 1)), ("robust", 1.0, (0, 1)), ("other", 1.0, (2, 3)))
+            for seed in seeds for e in range(4)]
+    assert load_tool("headline").ratio_table(rows).splitlines()[2:] == ["| robust | 0.50 [0.50, 0.50] | n/a |"]
+
+
 def test_a_policy_evaluated_alone_joins_a_sweep_of_the_same_traffic(tmp_path, capsys):
     """Rollouts are seeded by their place in the (R, episode) grid, not by the policy, so a policy
     evaluated alone gives the rows it has in a joint sweep (greedy and sampled); ``headline.py --add``

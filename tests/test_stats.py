@@ -1,5 +1,7 @@
 """Cross-seed statistics (torchrl_suas.analysis.stats): hand-computed cases and invariants."""
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -8,6 +10,7 @@ from hypothesis import strategies as st
 from torchrl_suas.analysis.stats import (
     check_unique,
     interval_estimates,
+    iqm_ratio,
     probability_of_improvement,
     score_matrix,
     seeds_needed,
@@ -70,6 +73,20 @@ def test_intervals_contain_the_estimate_and_are_seeded(values, seed):
     assert min(values) <= a["mean_lo"] <= a["mean"] + 1e-12 and a["mean"] <= a["mean_hi"] + 1e-12 <= max(values) + 1e-9
     p = probability_of_improvement(m, m[:, ::-1], reps=200, seed=seed)
     assert 0.0 <= p["p_lo"] <= p["p_hi"] <= 1.0
+
+
+def test_iqm_ratio_by_hand():
+    """x = 0..7 in two seeds: IQM = mean(2, 3, 4, 5) = 3.5; against 2x (IQM 7) the ratio is 0.5, and with
+    the draws shared every replicate is 0.5; against a reference of other seeds' shape (one seed of 2s)
+    the draws are independent and the interval is wide. A zero reference gives inf, 0 / 0 nan."""
+    x = np.array([[0.0, 1, 2, 3], [4, 5, 6, 7]])
+    assert iqm_ratio(x, 2 * x, reps=300) == {"ratio": 0.5, "ratio_lo": 0.5, "ratio_hi": 0.5}
+    other = iqm_ratio(x, np.full((1, 4), 7.0), reps=300)
+    assert other["ratio"] == 0.5 and other["ratio_lo"] < 0.3 and other["ratio_hi"] > 0.7
+    assert iqm_ratio(x, np.zeros_like(x), reps=50)["ratio"] == math.inf
+    assert math.isnan(iqm_ratio(np.zeros_like(x), np.zeros_like(x), reps=50)["ratio"])
+    with pytest.raises(ValueError, match="iqm_ratio"):
+        iqm_ratio(x, np.ones((2, 3)))
 
 
 def test_seeds_needed_by_hand():

@@ -20,7 +20,7 @@ every training run of a policy with every run of the reference, so both must cov
 training seeds per procedure needed to tell apart two procedures with that spread whose means differ
 by DELTA NMAC events per episode (:func:`~torchrl_suas.analysis.stats.seeds_needed`), and the same
 for ``--robust`` against each reference seed by seed (a paired design: seed k of two procedures shares
-its teacher, training seed and traffic).
+its teacher, training seed and traffic), and each policy's IQM ratio to nominal at R = 0.95 with its CI.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ import yaml
 
 from torchrl_suas.analysis.figures import figure_strongest
 from torchrl_suas.analysis.stats import seeds_needed
-from torchrl_suas.analysis.tables import improvements, pool_seeds, read_episodes_csv, read_results_csv
+from torchrl_suas.analysis.tables import improvements, pool_seeds, ratios, read_episodes_csv, read_results_csv
 from torchrl_suas.evaluation.suite import SUITES
 
 
@@ -154,17 +154,31 @@ def paired_power_table(folders: list[Path], policy: str, references, delta: floa
     return "\n".join(lines)
 
 
+def ratio_table(strongest_rows: list[dict], r: float = 0.95) -> str:
+    """Markdown: per policy and mode, IQM NMAC events at ``r`` over nominal's (issue 13's ratio target),
+    with its 95% CI (nested bootstrap, the seeds of both drawn together: :func:`~torchrl_suas.analysis.
+    stats.iqm_ratio`), from the strongest-attack episode rows."""
+    lines = ["| policy | greedy ratio [CI] | sampled ratio [CI] |", "|---|---|---|"]
+    found = {(x["policy"], x["action_mode"]): x for x in ratios([e for e in strongest_rows if float(e["R"]) == r])}
+    for policy in dict.fromkeys(p for p, _ in found):
+        cells = [found.get((policy, mode)) for mode in ("greedy", "sampled")]
+        lines.append(f"| {policy} | " + " | ".join(
+            "n/a" if c is None else f"{c['ratio']:.2f} [{c['ratio_lo']:.2f}, {c['ratio_hi']:.2f}]" for c in cells) + " |")
+    return "\n".join(lines) if len(lines) > 2 else f"No policy shares its training seeds with nominal at R = {r:g}."
+
+
 def _pooled(folders: list[Path], policy: str, references=("nominal", "robust", "neither"),
-            seeds=None) -> tuple[dict, dict]:
+            seeds=None) -> tuple[dict, dict, list[dict]]:
     """(policy, R, mode) -> the strongest attack's cell pooled over the finished seeds (what the run's
-    ``results_all.csv`` holds once every seed is done: the bootstraps are seeded), and (reference, R,
+    ``results_all.csv`` holds once every seed is done: the bootstraps are seeded), (reference, R,
     mode) -> P(``policy`` has fewer NMAC events than ``reference``) [CI] under each cell's strongest
-    attack, for each of ``references``."""
+    attack, for each of ``references``, and the strongest attack's episode rows."""
     _, cells, episodes = pool_seeds(per_seed_sweeps(folders, seeds), list(SUITES["strongest"]))
     strongest = [r for r in episodes if r["attack"] == "strongest"]
     better = {(reference, float(p["R"]), p["action_mode"]): p for reference in references
               if reference != policy for p in improvements(strongest, reference=reference) if p["policy"] == policy}
-    return {(r["policy"], float(r["R"]), r["action_mode"]): r for r in cells if r["attack"] == "strongest"}, better
+    cells = {(r["policy"], float(r["R"]), r["action_mode"]): r for r in cells if r["attack"] == "strongest"}
+    return cells, better, strongest
 
 
 def main() -> None:
@@ -190,7 +204,7 @@ def main() -> None:
     robust = args.robust
     folders = [args.folder, *args.add]
     candidates = ("nominal", "robust", "neither", *args.vs)
-    cells, better = _pooled(folders, robust, candidates, args.seeds)
+    cells, better, strongest = _pooled(folders, robust, candidates, args.seeds)
     if args.figure:
         figure_strongest(list(cells.values()), args.figure,
                          policies=("nominal", "robust", robust, "neither", *args.vs))
@@ -226,6 +240,8 @@ def main() -> None:
         print("\nThe same comparisons seed by seed at R = 0.95 (paired: seed k of each shares its teacher and "
               "traffic; pairs needed: paired two-sided test at 0.05 with power 0.8)\n")
         print(paired_power_table(folders, robust, references, args.power, seeds=args.seeds))
+        print("\nIQM NMAC events at R = 0.95 over nominal's (the ratio target, 1/3) with its 95% CI\n")
+        print(ratio_table(strongest))
     if references:
         print(f"\nP({robust} has fewer NMAC events than the reference) [95% CI], strongest attack\n")
         print("| R | mode | " + " | ".join(f"vs {ref}" for ref in references) + " |")

@@ -15,6 +15,7 @@ bootstrap over episodes, and the CI says nothing about the spread across trainin
 - :func:`interval_estimates`: the IQM and the mean, each with its 95% CI;
 - :func:`probability_of_improvement`: ``P(X has fewer events than Y)`` (rliable's
   Mann-Whitney-based estimator on negated scores: ties count one half), with its CI;
+- :func:`iqm_ratio`: ``IQM(X) / IQM(Y)`` (issue 13's ratio to the teacher), with its CI;
 - :func:`strongest`: per (policy, training seed, R, action mode), the attack of the suite with the
   most NMAC events per episode;
 - :func:`seeds_needed`: how many training seeds per procedure a comparison needs, from the spread of
@@ -31,8 +32,8 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-__all__ = ["CELL", "bootstrap_index", "check_unique", "episode_key", "interval_estimates", "probability_of_improvement",
-           "score_matrix", "seeds_needed", "stratified_bootstrap", "strongest"]
+__all__ = ["CELL", "bootstrap_index", "check_unique", "episode_key", "interval_estimates", "iqm_ratio",
+           "probability_of_improvement", "score_matrix", "seeds_needed", "stratified_bootstrap", "strongest"]
 
 #: The columns that identify one evaluated cell of episodes (besides the training seed).
 CELL = ("policy", "R", "action_mode", "attack")
@@ -148,6 +149,44 @@ def probability_of_improvement(x: np.ndarray, y: np.ndarray, reps: int = 2000, s
     wins = (by[:, None, :, :] > bx[:, :, None, :]) + 0.5 * (by[:, None, :, :] == bx[:, :, None, :])
     lo, hi = _percentile_ci(wins.mean(axis=(1, 2, 3)))
     return {"p": float(metrics.probability_of_improvement(-x, -y)), "p_lo": lo, "p_hi": hi}
+
+
+def _ratio(num: np.ndarray, den: np.ndarray) -> np.ndarray:
+    """``num / den`` elementwise, with ``inf`` for ``x / 0`` (x > 0) and ``nan`` for ``0 / 0``."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(den > 0, num / np.where(den > 0, den, 1.0), np.where(num > 0, np.inf, np.nan))
+
+
+def iqm_ratio(x: np.ndarray, y: np.ndarray, reps: int = 2000, seed: int = 0) -> dict[str, float]:
+    """``IQM(X) / IQM(Y)``, e.g. a robust policy's NMAC events over its teacher's, with its 95% CI.
+
+    ``x`` and ``y`` are ``[seeds, episodes]`` matrices over the same episodes, as in
+    :func:`probability_of_improvement`: with the same shape they share the bootstrap's draws (seed ``k``
+    of each meets the same traffic), so each replicate is the ratio of the two IQMs on one resample of
+    training seeds and episodes. A zero IQM of ``y`` gives ``inf`` (``nan`` when both are zero); a
+    replicate of ``0 / 0`` leaves the CI undefined (``nan``).
+
+    Examples:
+        >>> x = np.array([[0.0, 1, 2, 3], [4, 5, 6, 7]])
+        >>> r = iqm_ratio(x, 2 * x, reps=200)
+        >>> r["ratio"], r["ratio_lo"], r["ratio_hi"]
+        (0.5, 0.5, 0.5)
+    """
+    from scipy.stats import trim_mean  # imported on first use, as above
+
+    x, y = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
+    if x.ndim != 2 or y.ndim != 2 or x.shape[1] != y.shape[1] or np.isnan(x).any() or np.isnan(y).any():
+        raise ValueError(f"iqm_ratio: matrices of shapes {x.shape} and {y.shape} (expected finite "
+                         "[seeds, episodes] over the same episodes)")
+    rng = np.random.default_rng(seed)
+    index = bootstrap_index(*x.shape, reps, rng)
+    num = trim_mean(stratified_bootstrap(x, reps, rng, index).reshape(reps, -1), 0.25, axis=1)
+    den = trim_mean(stratified_bootstrap(y, reps, rng, index if y.shape == x.shape else None).reshape(reps, -1),
+                    0.25, axis=1)
+    ratios = _ratio(np.append(trim_mean(x.ravel(), 0.25), num), np.append(trim_mean(y.ravel(), 0.25), den))
+    ratio, replicates = float(ratios[0]), ratios[1:]
+    lo, hi = _percentile_ci(replicates) if not np.isnan(replicates).any() else (math.nan, math.nan)
+    return {"ratio": ratio, "ratio_lo": float(lo), "ratio_hi": float(hi)}
 
 
 def strongest(rows: Sequence[dict], order: Sequence[str], metric: str = "nmac_events") -> dict[tuple, str]:

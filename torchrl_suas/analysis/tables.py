@@ -18,11 +18,12 @@ from pathlib import Path
 
 import torch
 
-from torchrl_suas.analysis.stats import interval_estimates, probability_of_improvement, score_matrix, strongest
+from torchrl_suas.analysis.stats import (interval_estimates, iqm_ratio, probability_of_improvement, score_matrix,
+                                         strongest)
 
 __all__ = ["SUMMARY_METRICS", "TABLE_METRICS", "CI_METRICS", "add_statistics", "ci_table", "combine_seeds",
            "group_by_cell", "group_by_policy_and_r", "improvements", "markdown_table", "read_episodes_csv",
-           "pool_seeds", "read_results_csv", "results_table", "rows_table", "strongest_rows", "summarise",
+           "pool_seeds", "ratios", "read_results_csv", "results_table", "rows_table", "strongest_rows", "summarise",
            "wide_table", "write_csv", "write_results_csv"]
 
 SUMMARY_METRICS = ("nmac_events", "min_separation", "nmac_time", "los_events", "completed_flights", "mean_delay")
@@ -165,6 +166,22 @@ def improvements(rows: list[dict], reference: str = "nominal", reps: int = 1000)
             continue
         out.append({"policy": policy, "reference": reference, "R": r, "action_mode": mode, "attack": attack,
                     **probability_of_improvement(x, y, reps=reps)})
+    return out
+
+
+def ratios(rows: list[dict], reference: str = "nominal", reps: int = 1000) -> list[dict]:
+    """IQM(policy NMAC events) / IQM(``reference``'s) with its 95% CI (:func:`~.stats.iqm_ratio`), per
+    cell, on the cells :func:`improvements` compares (the same training seeds and traffic)."""
+    cells = group_by_cell(rows)
+    out = []
+    for (policy, r, mode, attack), items in cells.items():
+        ref = cells.get((reference, r, mode, attack))
+        if policy == reference or ref is None or _different_runs(items, ref):
+            continue
+        x, y = score_matrix(items, "nmac_events"), score_matrix(ref, "nmac_events")
+        if x.shape[1] == y.shape[1]:
+            out.append({"policy": policy, "reference": reference, "R": r, "action_mode": mode, "attack": attack,
+                        **iqm_ratio(x, y, reps=reps)})
     return out
 
 
