@@ -151,27 +151,11 @@ def _different_runs(rows: list[dict], ref: list[dict]) -> bool:
     return bool(seeds and other and seeds != other)
 
 
-def improvements(rows: list[dict], reference: str = "nominal", reps: int = 1000) -> list[dict]:
-    """P(policy has fewer NMAC events than ``reference``) with its 95% CI, per cell (same R, mode and
-    attack; episode ``e`` is the same traffic for both). A cell whose training seeds differ from the
-    reference's is left out: each seed has its own traffic (a baseline such as ``no_control`` pairs with any)."""
-    cells = group_by_cell(rows)
-    out = []
-    for (policy, r, mode, attack), items in cells.items():
-        ref = cells.get((reference, r, mode, attack))
-        if policy == reference or ref is None or _different_runs(items, ref):
-            continue
-        x, y = score_matrix(items, "nmac_events"), score_matrix(ref, "nmac_events")
-        if x.shape[1] != y.shape[1]:
-            continue
-        out.append({"policy": policy, "reference": reference, "R": r, "action_mode": mode, "attack": attack,
-                    **probability_of_improvement(x, y, reps=reps)})
-    return out
-
-
-def ratios(rows: list[dict], reference: str = "nominal", reps: int = 1000) -> list[dict]:
-    """IQM(policy NMAC events) / IQM(``reference``'s) with its 95% CI (:func:`~.stats.iqm_ratio`), per
-    cell, on the cells :func:`improvements` compares (the same training seeds and traffic)."""
+def _against(rows: list[dict], reference: str, statistic, reps: int) -> list[dict]:
+    """``statistic(x, y, reps=reps)`` of each cell's NMAC events ``x`` against ``reference``'s ``y`` (same R,
+    mode and attack; episode ``e`` is the same traffic for both). A cell whose training seeds differ from
+    the reference's is left out: each seed has its own traffic (a baseline such as ``no_control`` pairs
+    with any)."""
     cells = group_by_cell(rows)
     out = []
     for (policy, r, mode, attack), items in cells.items():
@@ -181,8 +165,20 @@ def ratios(rows: list[dict], reference: str = "nominal", reps: int = 1000) -> li
         x, y = score_matrix(items, "nmac_events"), score_matrix(ref, "nmac_events")
         if x.shape[1] == y.shape[1]:
             out.append({"policy": policy, "reference": reference, "R": r, "action_mode": mode, "attack": attack,
-                        **iqm_ratio(x, y, reps=reps)})
+                        **statistic(x, y, reps=reps)})
     return out
+
+
+def improvements(rows: list[dict], reference: str = "nominal", reps: int = 1000) -> list[dict]:
+    """P(policy has fewer NMAC events than ``reference``) with its 95% CI
+    (:func:`~.stats.probability_of_improvement`), per cell paired with the reference's."""
+    return _against(rows, reference, probability_of_improvement, reps)
+
+
+def ratios(rows: list[dict], reference: str = "nominal", reps: int = 1000) -> list[dict]:
+    """IQM(policy NMAC events) / IQM(``reference``'s) with its 95% CI (:func:`~.stats.iqm_ratio`), per
+    cell paired with the reference's, as in :func:`improvements`."""
+    return _against(rows, reference, iqm_ratio, reps)
 
 
 def markdown_table(summary: list[dict], metrics=TABLE_METRICS) -> str:
