@@ -286,7 +286,9 @@ def test_headline_power_table_by_hand(tmp_path):
 def test_headline_paired_power_table_by_hand(tmp_path):
     """``headline.py --power`` seed by seed: robust 2, 4, 6 against neither 3, 4, 7 at R = 0.95 differ by
     -1, 0, -1 (mean -0.67, SD 0.577); the paired test needs 2.80158^2 * 0.577^2 = 2.62 -> 3 pairs; the
-    correlation is 8 / sqrt(8 * 8.667) = 0.96. Seed 3, where neither was not evaluated, is left out."""
+    correlation is 8 / sqrt(8 * 8.667) = 0.96; unpaired, the pooled SD sqrt((4 + 4.333) / 2) = 2.04 needs
+    2 * 2.80158^2 * 4.1667 = 65.4 -> 66 seeds per procedure. Seed 3, where neither was not evaluated, is
+    left out."""
     rows = {0: (2.0, 3.0), 1: (4.0, 4.0), 2: (6.0, 7.0), 3: (100.0, None)}
     for seed, (robust, neither) in rows.items():
         folder = tmp_path / f"seed{seed}" / "eval"
@@ -296,7 +298,7 @@ def test_headline_paired_power_table_by_hand(tmp_path):
         text += "" if neither is None else f"neither,{seed},0.95,greedy,first_order@teacher,{neither}\n"
         (folder / "strongest.csv").write_text(text)
     table = load_tool("headline").paired_power_table([tmp_path], "robust", ["robust", "neither"], delta=1.0)
-    assert table.splitlines()[2:] == ["| robust - neither, greedy | 3 | -0.67 | 0.58 | 0.96 | 3 |"]
+    assert table.splitlines()[2:] == ["| robust - neither, greedy | 3 | -0.67 | 0.58 | 0.96 | 3 | 66 |"]
 
 
 def test_headline_ratio_table_by_hand():

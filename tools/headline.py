@@ -130,13 +130,14 @@ def paired_power_table(folders: list[Path], policy: str, references, delta: floa
                        seeds=None) -> str:
     """Markdown: per (reference, mode), the training seeds ``policy`` and the reference share, the mean and
     standard deviation of their per-seed differences of strongest-attack means at ``r`` (``policy``
-    minus reference), the correlation of the two across seeds, and the pairs
-    :func:`~torchrl_suas.analysis.stats.seeds_needed` (``paired=True``) asks for a difference of ``delta``.
+    minus reference), the correlation of the two across seeds, the pairs
+    :func:`~torchrl_suas.analysis.stats.seeds_needed` (``paired=True``) asks for a difference of ``delta``,
+    and, to compare, the seeds per procedure of the unpaired test at the two procedures' pooled SD.
     Seed k of two procedures shares its teacher, training seed and evaluation traffic, so the
     comparison can be made seed by seed."""
     means = _seed_means(folders, seeds)
     lines = [f"| {policy} - reference, mode | pairs | mean difference | SD of differences | correlation "
-             f"| pairs for a difference of {delta:g} |", "|---|---|---|---|---|---|"]
+             f"| pairs for a difference of {delta:g} | unpaired, seeds per procedure |", "|---|---|---|---|---|---|---|"]
     for reference in references:
         for mode in ("greedy", "sampled"):
             mine, theirs = (means.get((p, mode), {}).get(r, {}) for p in (policy, reference))
@@ -147,8 +148,9 @@ def paired_power_table(folders: list[Path], policy: str, references, delta: floa
             diff = a - b
             sd = float(diff.std(ddof=1))
             corr = float(np.corrcoef(a, b)[0, 1]) if a.std() > 0 and b.std() > 0 else float("nan")
+            pooled = float(np.sqrt((a.var(ddof=1) + b.var(ddof=1)) / 2))
             lines.append(f"| {policy} - {reference}, {mode} | {len(shared)} | {diff.mean():.2f} | {sd:.2f} "
-                         f"| {corr:.2f} | {seeds_needed(sd, delta, paired=True)} |")
+                         f"| {corr:.2f} | {seeds_needed(sd, delta, paired=True)} | {seeds_needed(pooled, delta)} |")
     if len(lines) == 2:
         return f"No reference shares two or more training seeds with {policy} at R = {r:g}."
     return "\n".join(lines)
