@@ -77,7 +77,7 @@ def test_intervals_contain_the_estimate_and_are_seeded(values, seed):
 
 def test_iqm_ratio_by_hand():
     """x = 0..7 in two seeds: IQM = mean(2, 3, 4, 5) = 3.5; against 2x (IQM 7) the ratio is 0.5, and with
-    the draws shared every replicate is 0.5; against a reference of other seeds' shape (one seed of 2s)
+    the draws shared every replicate is 0.5; against a reference of another shape (one seed of 7s)
     the draws are independent and the interval is wide. A zero reference gives inf, 0 / 0 nan."""
     x = np.array([[0.0, 1, 2, 3], [4, 5, 6, 7]])
     assert iqm_ratio(x, 2 * x, reps=300) == {"ratio": 0.5, "ratio_lo": 0.5, "ratio_hi": 0.5}

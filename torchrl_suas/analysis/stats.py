@@ -224,8 +224,9 @@ def seeds_needed(sd: float, delta: float, alpha: float = 0.05, power: float = 0.
     With ``paired=True`` the two procedures share their training seeds (the same teacher, seed and
     evaluation traffic for seed k of each), ``sd`` is the standard deviation of the per-seed
     *differences*, and the paired z-test needs ``n = (z_{1 - alpha/2} + z_{power})^2 sd^2 / delta^2``
-    pairs: half the unpaired count at the same ``sd``, and fewer still when the seeds' outcomes are
-    correlated (then the differences spread less than each procedure's means).
+    pairs. With uncorrelated seeds (differences spread sqrt(2) times as much as each procedure's
+    means) that is the unpaired count; a positive correlation between the procedures' per-seed means
+    narrows the differences and lowers it, a negative one raises it.
 
     Args:
         sd (float): the standard deviation of the per-seed means (e.g. NMAC events per episode).
