@@ -279,7 +279,8 @@ def test_headline_power_table_by_hand(tmp_path):
         (folder / "strongest.csv").write_text("policy,train_seed,R,action_mode,strongest_attack,nmac_events\n"
                                               f"robust,{seed},0.95,greedy,first_order@teacher,{nmac}\n"
                                               f"robust,{seed},0.0,greedy,first_order@teacher,0.0\n")
-    table = load_tool("headline").power_table([tmp_path], delta=1.0)
+    headline = load_tool("headline")
+    table = headline.power_table(headline.seed_means([tmp_path]), delta=1.0)
     assert table.splitlines()[2:] == ["| robust, greedy | 3 | 4.00 | 2.00 | 63 |"]
 
 
@@ -297,7 +298,8 @@ def test_headline_paired_power_table_by_hand(tmp_path):
         text += f"robust,{seed},0.95,greedy,first_order@teacher,{robust}\n"
         text += "" if neither is None else f"neither,{seed},0.95,greedy,first_order@teacher,{neither}\n"
         (folder / "strongest.csv").write_text(text)
-    table = load_tool("headline").paired_power_table([tmp_path], "robust", ["robust", "neither"], delta=1.0)
+    headline = load_tool("headline")
+    table = headline.paired_power_table(headline.seed_means([tmp_path]), "robust", ["robust", "neither"], delta=1.0)
     assert table.splitlines()[2:] == ["| robust - neither, greedy | 3 | -0.67 | 0.58 | 0.96 | 3 | 66 |"]
 
 

@@ -89,7 +89,7 @@ def per_seed_sweeps(folders: list[Path], seeds=None) -> dict:
             for seed, paths in found.items()}
 
 
-def _seed_means(folders: list[Path], seeds=None) -> dict:
+def seed_means(folders: list[Path], seeds=None) -> dict:
     """``{(policy, mode): {R: {training seed: its strongest-attack mean NMAC events per episode}}}``, in
     seed order (``seed<k>/eval/strongest.csv``)."""
     rows = {}
@@ -99,23 +99,23 @@ def _seed_means(folders: list[Path], seeds=None) -> dict:
     return rows
 
 
-def per_seed_table(folders: list[Path], rs=(0.0, 0.35, 0.95), seeds=None) -> str:
+def per_seed_table(means: dict, rs=(0.0, 0.35, 0.95)) -> str:
     """Markdown: one row per (policy, mode), one cell per R listing each training seed's strongest-attack
-    mean NMAC events per episode, in seed order (``seed<k>/eval/strongest.csv``)."""
-    rows = _seed_means(folders, seeds)
+    mean NMAC events per episode, in seed order (``means``: :func:`seed_means`)."""
     lines = ["| policy, mode | " + " | ".join(f"R = {r:g}" for r in rs) + " |", "|---|" + "---|" * len(rs)]
-    for (policy, mode), by_r in rows.items():
+    for (policy, mode), by_r in means.items():
         lines.append(f"| {policy}, {mode} | " + " | ".join(", ".join(f"{v:.2f}" for v in by_r.get(r, {}).values())
                                                           for r in rs) + " |")
     return "\n".join(lines)
 
 
-def power_table(folders: list[Path], delta: float, r: float = 0.95, seeds=None) -> str:
+def power_table(means: dict, delta: float, r: float = 0.95) -> str:
     """Markdown: per (policy, mode), the standard deviation of the training seeds' strongest-attack means
-    at ``r`` and :func:`~torchrl_suas.analysis.stats.seeds_needed` for a difference of ``delta``."""
+    at ``r`` (``means``: :func:`seed_means`) and :func:`~torchrl_suas.analysis.stats.seeds_needed` for a
+    difference of ``delta``."""
     lines = [f"| policy, mode | seeds | mean | SD across seeds | seeds per procedure for a difference of {delta:g} |",
              "|---|---|---|---|---|"]
-    for (policy, mode), by_r in _seed_means(folders, seeds).items():
+    for (policy, mode), by_r in means.items():
         values = np.asarray(list(by_r.get(r, {}).values()), dtype=float)
         values = values[np.isfinite(values)]
         if len(values) >= 2:
@@ -126,16 +126,15 @@ def power_table(folders: list[Path], delta: float, r: float = 0.95, seeds=None) 
     return "\n".join(lines)
 
 
-def paired_power_table(folders: list[Path], policy: str, references, delta: float, r: float = 0.95,
-                       seeds=None) -> str:
+def paired_power_table(means: dict, policy: str, references, delta: float, r: float = 0.95) -> str:
     """Markdown: per (reference, mode), the training seeds ``policy`` and the reference share, the mean and
-    standard deviation of their per-seed differences of strongest-attack means at ``r`` (``policy``
+    standard deviation of their per-seed differences of strongest-attack means at ``r`` (``means``:
+    :func:`seed_means`; ``policy``
     minus reference), the correlation of the two across seeds, the pairs
     :func:`~torchrl_suas.analysis.stats.seeds_needed` (``paired=True``) asks for a difference of ``delta``,
     and, to compare, the seeds per procedure of the unpaired test at the two procedures' pooled SD.
     Seed k of two procedures shares its teacher, training seed and evaluation traffic, so the
     comparison can be made seed by seed."""
-    means = _seed_means(folders, seeds)
     lines = [f"| {policy} - reference, mode | pairs | mean difference | SD of differences | correlation "
              f"| pairs for a difference of {delta:g} | unpaired, seeds per procedure |", "|---|---|---|---|---|---|---|"]
     for reference in references:
@@ -230,18 +229,19 @@ def main() -> None:
                   f"| {_f(s['nmac_events_mean'])} [{_f(s['nmac_events_ci_lo'])}, {_f(s['nmac_events_ci_hi'])}] "
                   f"| {_f(g['mean_delay_mean'], 0)} / {_f(s['mean_delay_mean'], 0)} "
                   f"| {_f(g['completed_fraction'])} / {_f(s['completed_fraction'])} |")
+    means = seed_means(folders, args.seeds) if args.per_seed or args.power is not None else {}
     if args.per_seed:
         print("\nMean NMAC events per episode under the strongest attack, one value per training seed\n")
-        print(per_seed_table(folders, seeds=args.seeds))
+        print(per_seed_table(means))
     if args.power is not None:
         print("\nSpread across training runs at R = 0.95 (strongest attack; seeds needed: two-sided test at 0.05 "
               "with power 0.8, stats.seeds_needed)\n")
-        print(power_table(folders, args.power, seeds=args.seeds))
+        print(power_table(means, args.power))
     references = sorted({k[0] for k in better}, key=candidates.index)
     if args.power is not None and references:
         print("\nThe same comparisons seed by seed at R = 0.95 (paired: seed k of each shares its teacher and "
               "traffic; pairs needed: paired two-sided test at 0.05 with power 0.8)\n")
-        print(paired_power_table(folders, robust, references, args.power, seeds=args.seeds))
+        print(paired_power_table(means, robust, references, args.power))
         print("\nIQM NMAC events at R = 0.95 over nominal's (the ratio target, 1/3) with its 95% CI\n")
         print(ratio_table(strongest))
     if references:

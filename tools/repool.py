@@ -50,7 +50,7 @@ def _config(path: Path) -> ReproduceConfig:
 
 
 def repool(folder: Path) -> Path:
-    """Rewrite ``folder``'s pooled tables, figure and report section; returns the report's path."""
+    """Rewrite ``folder``'s pooled tables and the report's robustness section; returns the report's path."""
     config, report = folder / "config.yaml", folder / "report.md"
     for path in (config, report):
         if not path.is_file():
