@@ -3,7 +3,8 @@
 - :mod:`~torchrl_suas.models.normalization`: fixed physical-unit input scales;
 - :mod:`~torchrl_suas.models.attention`: the shared encoder (FC + LeakyReLU, masked attention);
 - :mod:`~torchrl_suas.models.config`: :class:`SUASActorCriticConfig`;
-- :mod:`~torchrl_suas.models.actor_critic`: :func:`make_actor_critic` (``ActorValueOperator``).
+- :mod:`~torchrl_suas.models.actor_critic`: :func:`make_actor_critic` (``ActorValueOperator``);
+- :mod:`~torchrl_suas.models.averaging`: the weight average (SWA) of a run's last checkpoints.
 """
 
 from torchrl_suas.models.actor_critic import (
