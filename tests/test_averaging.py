@@ -6,9 +6,11 @@ from pathlib import Path
 
 import pytest
 import torch
+import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from torchrl_suas.analysis.tables import write_csv
 from torchrl_suas.envs import AirspaceEnv
 from torchrl_suas.io.checkpoint import CheckpointError, load_checkpoint, run_checkpoints, save_checkpoint
 from torchrl_suas.models.averaging import average_checkpoints, average_state_dicts, tail_checkpoints
@@ -112,3 +114,40 @@ def test_checkpoints_of_different_models_are_refused(tmp_path):
     with pytest.raises(CheckpointError, match="no 'model' state"):
         average_checkpoints([a, c], tmp_path / "out.pt")
     assert not Path(tmp_path / "out.pt").exists()
+
+
+# ------------------------------------------------ scoring a policy against a run's checkpoints
+def _sweep(folder: Path, rows: dict, config: dict) -> Path:
+    """An evaluate folder with ``strongest.csv`` rows ``{(policy, R, mode): (nmac, delay)}``."""
+    folder.mkdir(parents=True)
+    write_csv(folder / "strongest.csv", [{"policy": p, "train_seed": "", "R": r, "action_mode": m,
+                                          "strongest_attack": "first_order@teacher", "nmac_events": n,
+                                          "mean_delay": d} for (p, r, m), (n, d) in rows.items()])
+    (folder / "config.yaml").write_text(yaml.safe_dump(config))
+    return folder
+
+
+def test_a_policy_is_scored_by_the_selection_rule_against_every_checkpoint_by_hand(tmp_path, capsys):
+    config = {"eval_seed": 70000, "episodes": 16, "corruption_probs": [0.0, 0.95], "teacher": "t",
+              "attacks": ["first_order@teacher"], "action_modes": ["greedy", "sampled"]}
+    cells = [(0.0, "greedy"), (0.0, "sampled"), (0.95, "greedy"), (0.95, "sampled")]
+    nmac = {"swa": [0, 0, 8, 6], "it10": [1, 0, 3, 4], "it20": [0, 0, 2, 2]}  # scores 3.5, 2.0, 1.0
+    _sweep(tmp_path / "swa", {("swa", r, m): (n, -10) for (r, m), n in zip(cells, nmac["swa"])}, config)
+    sel = tmp_path / "sel"
+    _sweep(sel / "validation", {(p, r, m): (n, -10) for p in ("it10", "it20") for (r, m), n in zip(cells, nmac[p])},
+           config)
+    write_csv(sel / "selection.csv", [{"iteration": 10, "score": 2.0, "chosen": 0},
+                                      {"iteration": 20, "score": 1.0, "chosen": 1}])
+    tool = load_tool("score_against_checkpoints")
+    assert tool.main(["--label", "swa", f"seed0={tmp_path / 'swa'},{sel}"]) == 0
+    out = capsys.readouterr().out
+    assert "| seed0 | 3.50 | 1.00 | 1.50 | 1.00 | 1.00 | 3 of 3 |" in out
+    assert "below the last checkpoint in 0 of 1 runs (mean 3.50 against 1.00)" in out
+    # a sweep on other traffic, a missing file or a malformed item: one line, exit 2
+    (tmp_path / "swa" / "config.yaml").write_text(yaml.safe_dump({**config, "eval_seed": 1}))
+    assert tool.main(["--label", "swa", f"seed0={tmp_path / 'swa'},{sel}"]) == 2
+    assert "seed0: eval_seed is 1" in capsys.readouterr().err
+    assert tool.main(["--label", "swa", f"seed0={tmp_path / 'nope'},{sel}"]) == 2
+    assert "seed0: no" in capsys.readouterr().err
+    assert tool.main(["--label", "swa", "seed0"]) == 2
+    assert "NAME=SWEEP,SELECTION" in capsys.readouterr().err
