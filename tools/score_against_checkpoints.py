@@ -10,7 +10,9 @@ The score is the selection rule's (``torchrl_suas.evaluation.selection``): the m
 the strongest attack's NMAC events per episode. Prints a markdown table, one row per item: the
 policy's score, the run's last checkpoint's, the mean and the best over the run's checkpoints, the
 checkpoint the rule chose, and the policy's rank among them; then how many items the policy beats
-the last checkpoint on. Bad input: one line naming the item or file, exit 2.
+the last checkpoint on. ``--attack NAME`` scores every policy under that one attack of the suite
+instead of the strongest (from the sweeps' ``summary.csv``). Bad input: one line naming the item or
+file, exit 2.
 """
 
 from __future__ import annotations
@@ -37,7 +39,19 @@ def policy_score(strongest: list[dict], policy: str) -> float:
     return validation_scores(rows)[0]["score"]
 
 
-def compare(name: str, sweep: Path, selection: Path, label: str) -> dict:
+def attack_rows(folder: Path, attack: str) -> list[dict]:
+    """The ``summary.csv`` rows of one ``attack`` in the shape of ``strongest.csv`` rows."""
+    path = folder / "summary.csv"
+    if not path.is_file():
+        raise ValueError(f"no {path}")
+    rows = [{**r, "nmac_events": r["nmac_events_mean"], "mean_delay": r["mean_delay_mean"]}
+            for r in read_results_csv(path) if r["attack"] == attack]
+    if not rows:
+        raise ValueError(f"{path}: no rows of attack {attack!r}")
+    return rows
+
+
+def compare(name: str, sweep: Path, selection: Path, label: str, attack: str | None = None) -> dict:
     """One row of the table (raises ValueError naming the file or setting that does not fit)."""
     for path in (sweep / "strongest.csv", sweep / "config.yaml", selection / "selection.csv",
                  selection / "validation" / "config.yaml"):
@@ -48,8 +62,13 @@ def compare(name: str, sweep: Path, selection: Path, label: str) -> dict:
     for key in SAME:
         if ours.get(key) != theirs.get(key):
             raise ValueError(f"{name}: {key} is {ours.get(key)!r} in {sweep}, {theirs.get(key)!r} in {selection}")
-    score = policy_score(read_results_csv(sweep / "strongest.csv"), label)
     scores, chosen = read_selection(selection)
+    if attack is None:
+        score = policy_score(read_results_csv(sweep / "strongest.csv"), label)
+    else:
+        score = policy_score(attack_rows(sweep, attack), label)
+        scores = {row["iteration"]: row["score"]
+                  for row in validation_scores(attack_rows(selection / "validation", attack))}
     return {"name": name, "score": score, "last": scores[max(scores)], "mean": mean(scores.values()),
             "best": min(scores.values()), "chosen": scores[chosen],
             "rank": 1 + sum(v < score for v in scores.values()), "of": len(scores) + 1}
@@ -58,6 +77,7 @@ def compare(name: str, sweep: Path, selection: Path, label: str) -> dict:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--label", required=True, help="the policy's label in the sweeps")
+    parser.add_argument("--attack", help="score under this attack of the suite instead of the strongest")
     parser.add_argument("items", nargs="+", metavar="NAME=SWEEP,SELECTION")
     args = parser.parse_args(argv)
     rows = []
@@ -67,7 +87,7 @@ def main(argv=None) -> int:
         try:
             if not name or not sweep or not selection:
                 raise ValueError(f"{item}: expected NAME=SWEEP,SELECTION")
-            rows.append(compare(name, Path(sweep), Path(selection), args.label))
+            rows.append(compare(name, Path(sweep), Path(selection), args.label, args.attack))
         except ValueError as err:
             print(err, file=sys.stderr)
             return 2
@@ -77,7 +97,8 @@ def main(argv=None) -> int:
         print(f"| {r['name']} | {r['score']:.2f} | {r['last']:.2f} | {r['mean']:.2f} | {r['best']:.2f} | "
               f"{r['chosen']:.2f} | {r['rank']} of {r['of']} |")
     better = sum(r["score"] < r["last"] for r in rows)
-    print(f"\nscore: mean strongest NMAC events/episode over the validation cells; {args.label} is below the "
+    scored = f"{args.attack}'s" if args.attack else "the strongest attack's"
+    print(f"\nscore: mean of {scored} NMAC events/episode over the validation cells; {args.label} is below the "
           f"last checkpoint in {better} of {len(rows)} runs (mean {mean(r['score'] for r in rows):.2f} against "
           f"{mean(r['last'] for r in rows):.2f})")
     return 0
