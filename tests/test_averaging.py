@@ -146,7 +146,8 @@ def test_a_policy_is_scored_by_the_selection_rule_against_every_checkpoint_by_ha
     assert tool.main(["--label", "swa", f"seed0={tmp_path / 'swa'},{sel}"]) == 0
     out = capsys.readouterr().out
     assert "| seed0 | 3.50 | 1.00 | 1.50 | 1.00 | 1.00 | 3 of 3 |" in out
-    assert "below the last checkpoint in 0 of 1 runs (mean 3.50 against 1.00)" in out
+    assert "| mean | 3.50 | 1.00 | 1.50 | 1.00 | 1.00 | |" in out
+    assert "below the last checkpoint in 0 of 1 runs" in out
     # under one attack of the suite: every score from summary.csv (here half the strongest's)
     assert tool.main(["--attack", "other", "--label", "swa", f"seed0={tmp_path / 'swa'},{sel}"]) == 0
     out = capsys.readouterr().out

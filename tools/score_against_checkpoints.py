@@ -9,8 +9,8 @@ folder ``<selection>`` (same ``eval_seed``, episodes, R, attacks and action mode
 The score is the selection rule's (``torchrl_suas.evaluation.selection``): the mean over the cells of
 the strongest attack's NMAC events per episode. Prints a markdown table, one row per item: the
 policy's score, the run's last checkpoint's, the mean and the best over the run's checkpoints, the
-checkpoint the rule chose, and the policy's rank among them; then how many items the policy beats
-the last checkpoint on. ``--attack NAME`` scores every policy under that one attack of the suite
+checkpoint the rule chose, and the policy's rank among them; a row of means; then how many items
+the policy beats the last checkpoint on. ``--attack NAME`` scores every policy under that one attack of the suite
 instead of the strongest (from the sweeps' ``summary.csv``). Bad input: one line naming the item or
 file, exit 2.
 """
@@ -96,11 +96,13 @@ def main(argv=None) -> int:
     for r in rows:
         print(f"| {r['name']} | {r['score']:.2f} | {r['last']:.2f} | {r['mean']:.2f} | {r['best']:.2f} | "
               f"{r['chosen']:.2f} | {r['rank']} of {r['of']} |")
+    means = {k: mean(r[k] for r in rows) for k in ("score", "last", "mean", "best", "chosen")}
+    print(f"| mean | {means['score']:.2f} | {means['last']:.2f} | {means['mean']:.2f} | {means['best']:.2f} | "
+          f"{means['chosen']:.2f} | |")
     better = sum(r["score"] < r["last"] for r in rows)
     scored = f"{args.attack}'s" if args.attack else "the strongest attack's"
     print(f"\nscore: mean of {scored} NMAC events/episode over the validation cells; {args.label} is below the "
-          f"last checkpoint in {better} of {len(rows)} runs (mean {mean(r['score'] for r in rows):.2f} against "
-          f"{mean(r['last'] for r in rows):.2f})")
+          f"last checkpoint in {better} of {len(rows)} runs")
     return 0
 
 
