@@ -14,8 +14,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from torchrl_suas.io.checkpoint import CheckpointError, run_checkpoints
+from torchrl_suas.io.checkpoint import CheckpointError
 from torchrl_suas.models.averaging import average_checkpoints, tail_checkpoints
+
+from select_checkpoint import run_candidates
 
 
 def main(argv=None) -> int:
@@ -31,18 +33,13 @@ def main(argv=None) -> int:
         print(f"--out: {args.out} exists (delete it to average again)", file=sys.stderr)
         return 2
     try:
-        found = run_checkpoints(args.run)
+        tail = tail_checkpoints(run_candidates(args.run), args.fraction)
+        out = average_checkpoints([p for _, p in tail], args.out)
     except CheckpointError as err:
         print(f"--run: {err}", file=sys.stderr)
         return 2
-    if not found:
-        print(f"--run: {args.run} has no checkpoints/iter_*.pt nor checkpoints/final.pt", file=sys.stderr)
-        return 2
-    tail = tail_checkpoints(found, args.fraction)
-    try:
-        out = average_checkpoints([p for _, p in tail], args.out)
-    except (CheckpointError, ValueError) as err:
-        print(f"--run: {err}", file=sys.stderr)
+    except ValueError as err:
+        print(err, file=sys.stderr)
         return 2
     print("averaged iterations:", " ".join(str(i) for i, _ in tail))
     print(out)

@@ -29,6 +29,18 @@ from torchrl_suas.recipes import evaluate
 from torchrl_suas.runs.config import ConfigError, parse_config
 
 
+def run_candidates(run: Path) -> list[tuple[int, Path]]:
+    """The checkpoints of run folder ``run`` (``run_checkpoints``); a ValueError naming ``--run`` if a
+    checkpoint cannot be read or there is none."""
+    try:
+        found = run_checkpoints(run)
+    except CheckpointError as err:
+        raise ValueError(f"--run: {err}") from None
+    if not found:
+        raise ValueError(f"--run: {run} has no checkpoints/iter_*.pt nor checkpoints/final.pt")
+    return found
+
+
 def validation_overrides(found: list[tuple[int, Path]], folder: Path, args) -> list[str]:
     """The ``evaluate`` overrides of the validation sweep of the candidates ``found``."""
     overrides = [*candidate_overrides(found),
@@ -70,12 +82,9 @@ def main(argv=None) -> int:
     parser.add_argument("--set", nargs="*", default=[], help="further evaluate overrides key=value")
     args = parser.parse_args(argv)
     try:
-        found = run_checkpoints(args.run)
-    except CheckpointError as err:
-        print(f"--run: {err}", file=sys.stderr)
-        return 2
-    if not found:
-        print(f"--run: {args.run} has no checkpoints/iter_*.pt nor checkpoints/final.pt", file=sys.stderr)
+        found = run_candidates(args.run)
+    except ValueError as err:
+        print(err, file=sys.stderr)
         return 2
     folder = args.out / "validation"
     if not (folder / "strongest.csv").is_file():
