@@ -74,9 +74,8 @@ def average_state_dicts(states: Sequence[dict[str, torch.Tensor]]) -> dict[str, 
             raise ValueError(f"{k}: a non-floating entry differs between the state dicts")
     averaged = [states[0][k].detach().clone() for k in floats]
     update = get_swa_multi_avg_fn()
-    for n, state in enumerate(states[1:], 1):
-        if floats:
-            update(averaged, [state[k].to(averaged[j].dtype) for j, k in enumerate(floats)], n)
+    for n, state in enumerate(states[1:], 1) if floats else ():
+        update(averaged, [state[k].to(averaged[j].dtype) for j, k in enumerate(floats)], n)
     out = {k: states[0][k].clone() for k in keys}
     out.update(zip(floats, averaged))
     if not all(torch.isfinite(v).all() for v in averaged):
