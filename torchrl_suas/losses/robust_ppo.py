@@ -75,6 +75,34 @@ class RobustClipPPOLoss(ClipPPOLoss):
     Output: ``ClipPPOLoss``'s entries plus ``loss_inv`` (``lambda_inv * L_inv``), ``loss_anchor``
     (``lambda_anchor * L_anchor``) and the raw masked means ``kl_inv`` and ``kl_anchor``, so the sum of
     the ``loss_*`` entries is ``eq:total_loss``. Every mean honours the loss mask (``loss_mask_key``).
+
+    Examples:
+        >>> import torch
+        >>> from torch import nn
+        >>> from tensordict import TensorDict
+        >>> from tensordict.nn import TensorDictModule
+        >>> from torchrl.modules import ProbabilisticActor, ValueOperator
+        >>> def actor(seed):
+        ...     torch.manual_seed(seed)
+        ...     net = TensorDictModule(nn.Linear(4, 3), in_keys=["observation"], out_keys=["logits"])
+        ...     return ProbabilisticActor(net, in_keys=["logits"], distribution_class=torch.distributions.Categorical,
+        ...                               return_log_prob=True)
+        >>> policy, teacher = actor(0), actor(1)
+        >>> loss = RobustClipPPOLoss(policy, ValueOperator(nn.Linear(4, 1), in_keys=["observation"]), teacher,
+        ...                          lambda_inv=0.01, lambda_anchor=0.01)
+        >>> loss.set_keys(observation_clean="observation_clean", observation_adv="observation_adv", corrupted="corrupted")
+        >>> clean = torch.randn(8, 4)
+        >>> adv = clean - 0.05 * torch.randn(8, 4).sign()  # Xi = S - kappa * sign(grad V), as GPSSpoofTransform writes
+        >>> corrupted = torch.rand(8, 1) < 0.5
+        >>> batch = TensorDict({"observation": torch.where(corrupted, adv, clean), "observation_clean": clean,
+        ...                     "observation_adv": adv, "corrupted": corrupted, "action": torch.randint(3, (8,)),
+        ...                     "action_log_prob": torch.full((8,), -1.1), "advantage": torch.randn(8, 1),
+        ...                     "value_target": torch.randn(8, 1)}, [8])
+        >>> out = loss(batch)
+        >>> sorted(k for k in out.keys() if k.startswith("loss_"))
+        ['loss_anchor', 'loss_critic', 'loss_entropy', 'loss_inv', 'loss_objective']
+        >>> total = sum(v for k, v in out.items() if k.startswith("loss_"))  # eq:total_loss
+        >>> total.backward()
     """
 
     @dataclass

@@ -35,8 +35,14 @@ def airspace_spoof_transform(critic: nn.Module | None = None, *, kappa_dg: float
             ``agent_mask_key=`` / ``entry_mask_key=`` (None included) replaces the airspace's key.
 
     Examples:
-        >>> env = TransformedEnv(AirspaceEnv(batch_size=[4]), airspace_spoof_transform(critic, corruption_prob=0.25))
-        >>> spoof = airspace_spoof_transform(critic, kappa_dg=30.0, attack="pgd", seed=0)
+        >>> from torchrl.envs import TransformedEnv
+        >>> from torchrl_suas.envs import AirspaceEnv
+        >>> from torchrl_suas.models import make_actor_critic
+        >>> base = AirspaceEnv(batch_size=[4], seed=0)
+        >>> critic = make_actor_critic(base).critic  # stands for a trained teacher's V(S)
+        >>> env = TransformedEnv(base, airspace_spoof_transform(critic, corruption_prob=0.25, seed=0))
+        >>> airspace_spoof_transform(critic, kappa_dg=30.0, attack="pgd", seed=0)
+        GPSSpoofTransform(attack='pgd', corruption_prob=0, kappa=[60.0, 60.0, 0.0873, 2.0, 30.0, 0.0], ...)
     """
     if kwargs.get("kappa") is None:
         kwargs["kappa"] = airspace_kappa(kappa_dg=kappa_dg)

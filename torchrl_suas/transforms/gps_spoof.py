@@ -125,14 +125,30 @@ class GPSSpoofTransform(Transform):
             per-agent models; a TensorDictModule target then sees only the observation group's entries.
 
     Examples:
-        >>> env = TransformedEnv(VmasEnv("navigation", num_envs=4),
-        ...                      GPSSpoofTransform(critic, kappa=0.05, corruption_prob=0.25))
+        >>> import torch
+        >>> from torch import nn
+        >>> from torchrl.envs import TransformedEnv
+        >>> from torchrl.envs.libs.vmas import VmasEnv
+        >>> base = VmasEnv("navigation", num_envs=4, n_agents=2, continuous_actions=False, seed=0)
+        >>> obs_dim = base.observation_spec["agents", "observation"].shape[-1]
+        >>> critic = nn.Sequential(nn.Linear(obs_dim, 16), nn.Tanh(), nn.Linear(16, 1))  # a teacher's V(S)
+        >>> env = TransformedEnv(base, GPSSpoofTransform(critic, kappa=0.05, corruption_prob=0.25, seed=0))
         >>> env.transform.corruption_prob = torch.tensor([0.0, 0.1, 0.3, 0.5])  # per-env sweep
+        >>> data = env.rollout(3)["next", "agents"]
+        >>> bool((data["observation_adv"] - data["observation_clean"]).abs().amax() <= 0.05 + 1e-4)  # |Xi - S| <= kappa
+        True
 
         On ``AirspaceEnv``, :func:`~torchrl_suas.transforms.airspace_spoof_transform` supplies the
         airspace's kappa and masks:
 
-        >>> env = TransformedEnv(AirspaceEnv(batch_size=[4]), airspace_spoof_transform(critic, corruption_prob=0.25))
+        >>> from torchrl_suas.envs import AirspaceEnv
+        >>> from torchrl_suas.models import make_actor_critic
+        >>> from torchrl_suas.transforms import airspace_spoof_transform
+        >>> airspace = AirspaceEnv(batch_size=[4], seed=0)
+        >>> teacher = make_actor_critic(airspace)  # stands for a trained teacher
+        >>> env = TransformedEnv(airspace, airspace_spoof_transform(teacher.critic, corruption_prob=0.25, seed=0))
+        >>> env.rollout(3)["next", "agents", "corrupted"].shape[:2]
+        torch.Size([4, 3])
     """
 
     def __init__(
