@@ -1,4 +1,5 @@
-"""Weight averaging of a run's tail checkpoints (torchrl_suas.models.averaging, tools/average_checkpoints.py)."""
+"""Weight averaging of a run's tail checkpoints (torchrl_suas.models.averaging, tools/average_checkpoints.py) and
+scoring a policy against every checkpoint of its run (tools/score_against_checkpoints.py)."""
 
 from __future__ import annotations
 
