@@ -120,14 +120,15 @@ def test_checkpoints_of_different_models_are_refused(tmp_path):
 # ------------------------------------------------ scoring a policy against a run's checkpoints
 def _sweep(folder: Path, rows: dict, config: dict) -> Path:
     """An evaluate folder with ``strongest.csv`` rows ``{(policy, R, mode): (nmac, delay)}``, and
-    ``summary.csv`` rows of attack ``other`` with half those NMACs."""
+    ``episodes.csv`` rows of attack ``other``: two episodes per cell, with 0 and nmac NMACs (mean nmac / 2)."""
     folder.mkdir(parents=True)
     write_csv(folder / "strongest.csv", [{"policy": p, "train_seed": "", "R": r, "action_mode": m,
                                           "strongest_attack": "first_order@teacher", "nmac_events": n,
                                           "mean_delay": d} for (p, r, m), (n, d) in rows.items()])
-    write_csv(folder / "summary.csv", [{"policy": p, "R": r, "action_mode": m, "attack": "other",
-                                        "nmac_events_mean": n / 2, "mean_delay_mean": d}
-                                       for (p, r, m), (n, d) in rows.items()])
+    write_csv(folder / "episodes.csv", [{"policy": p, "train_seed": "", "R": r, "action_mode": m, "attack": "other",
+                                         "episode": e, "nmac_events": n * e, "min_separation": 100.0,
+                                         "completed_flights": 10.0, "mean_delay": d}
+                                        for (p, r, m), (n, d) in rows.items() for e in (0, 1)])
     (folder / "config.yaml").write_text(yaml.safe_dump(config))
     return folder
 
@@ -149,7 +150,7 @@ def test_a_policy_is_scored_by_the_selection_rule_against_every_checkpoint_by_ha
     assert "| seed0 | 3.50 | 1.00 | 1.50 | 1.00 | 1.00 | 3 of 3 |" in out
     assert "| mean | 3.50 | 1.00 | 1.50 | 1.00 | 1.00 | |" in out
     assert "below the last checkpoint in 0 of 1 runs" in out
-    # under one attack of the suite: every score from summary.csv (here half the strongest's)
+    # under one attack of the suite: every score from episodes.csv (here half the strongest's)
     assert tool.main(["--attack", "other", "--label", "swa", f"seed0={tmp_path / 'swa'},{sel}"]) == 0
     out = capsys.readouterr().out
     assert "| seed0 | 1.75 | 0.50 | 0.75 | 0.50 | 0.50 | 3 of 3 |" in out and "mean of other's NMAC" in out

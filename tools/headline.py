@@ -128,9 +128,8 @@ def power_table(means: dict, delta: float, r: float = 0.95) -> str:
 
 def paired_power_table(means: dict, policy: str, references, delta: float, r: float = 0.95) -> str:
     """Markdown: per (reference, mode), the training seeds ``policy`` and the reference share, the mean and
-    standard deviation of their per-seed differences of strongest-attack means at ``r`` (``means``:
-    :func:`seed_means`; ``policy``
-    minus reference), the correlation of the two across seeds, the pairs
+    standard deviation of their per-seed differences of strongest-attack means at ``r`` (``policy``
+    minus reference; ``means``: :func:`seed_means`), the correlation of the two across seeds, the pairs
     :func:`~torchrl_suas.analysis.stats.seeds_needed` (``paired=True``) asks for a difference of ``delta``,
     and, to compare, the seeds per procedure of the unpaired test at the two procedures' pooled SD.
     Seed k of two procedures shares its teacher, training seed and evaluation traffic, so the

@@ -11,7 +11,7 @@ the strongest attack's NMAC events per episode. Prints a markdown table, one row
 policy's score, the run's last checkpoint's, the mean and the best over the run's checkpoints, the
 checkpoint the rule chose, and the policy's rank among them; a row of means; then how many items
 the policy beats the last checkpoint on. ``--attack NAME`` scores every policy under that one attack of the suite
-instead of the strongest (from the sweeps' ``summary.csv``). Bad input: one line naming the item or
+instead of the strongest (from the sweeps' ``episodes.csv``). Bad input: one line naming the item or
 file, exit 2.
 """
 
@@ -24,7 +24,7 @@ from statistics import mean
 
 import yaml
 
-from torchrl_suas.analysis.tables import read_results_csv
+from torchrl_suas.analysis.tables import read_episodes_csv, read_results_csv, strongest_rows
 from torchrl_suas.evaluation.selection import candidate_label, read_selection, validation_scores
 
 #: The sweep settings that must match for the scores to be compared on the same traffic.
@@ -40,15 +40,14 @@ def policy_score(strongest: list[dict], policy: str) -> float:
 
 
 def attack_rows(folder: Path, attack: str) -> list[dict]:
-    """The ``summary.csv`` rows of one ``attack`` in the shape of ``strongest.csv`` rows."""
-    path = folder / "summary.csv"
+    """``strongest.csv`` rows of a suite of the one ``attack``, from the sweep's ``episodes.csv``."""
+    path = folder / "episodes.csv"
     if not path.is_file():
         raise ValueError(f"no {path}")
-    rows = [{**r, "nmac_events": r["nmac_events_mean"], "mean_delay": r["mean_delay_mean"]}
-            for r in read_results_csv(path) if r["attack"] == attack]
+    rows = [r for r in read_episodes_csv(path) if r["attack"] == attack]
     if not rows:
         raise ValueError(f"{path}: no rows of attack {attack!r}")
-    return rows
+    return strongest_rows(rows, [attack])[0]
 
 
 def compare(name: str, sweep: Path, selection: Path, label: str, attack: str | None = None) -> dict:
