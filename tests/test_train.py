@@ -84,13 +84,14 @@ def test_checkpoint_round_trip_via_load_actor_critic(smoke_run):
     assert td[ACTION_KEY].shape == (3, 8)
 
 
-def test_resume_is_bit_identical(tmp_path):
-    full = train(tiny_cfg(tmp_path, "full", "max_iterations=4", "checkpoint_every=2"))
-    part = run(tiny_cfg(tmp_path, "part", "max_iterations=2"))
+@pytest.mark.parametrize("schedules", [(), ("lr_schedule=linear", "entropy_schedule=linear", "total_agent_transitions=20000")], ids=["constant", "linear"])
+def test_resume_is_bit_identical(tmp_path, schedules):
+    full = train(tiny_cfg(tmp_path, "full", "max_iterations=4", "checkpoint_every=2", *schedules))
+    part = run(tiny_cfg(tmp_path, "part", "max_iterations=2", *schedules))
     # the periodic checkpoint of the full run and the end of the short run are the same state
     assert_state_equal(model_state(tmp_path / "full/checkpoints/iter_000002.pt")["model"],
                        model_state(part["checkpoint"])["model"])
-    resumed = run(tiny_cfg(tmp_path, "part", "max_iterations=4", f"resume={part['checkpoint']}"))
+    resumed = run(tiny_cfg(tmp_path, "part", "max_iterations=4", f"resume={part['checkpoint']}", *schedules))
     assert resumed["iteration"] == 4 and resumed["agent_transitions"] == full["agent_transitions"]
     a, b = model_state(full["checkpoint"]), model_state(resumed["checkpoint"])
     for key in ("model", "optimizer", "rng", "counters"):
@@ -102,7 +103,7 @@ def test_resume_is_bit_identical(tmp_path):
     shutil.copytree(tmp_path / "full", tmp_path / "killed")
     (tmp_path / "killed/checkpoints/final.pt").unlink()
     shutil.copy(tmp_path / "killed/checkpoints/iter_000002.pt", tmp_path / "killed/checkpoints/latest.pt")
-    killed = run(tiny_cfg(tmp_path, "killed", "max_iterations=4", "checkpoint_every=2",
+    killed = run(tiny_cfg(tmp_path, "killed", "max_iterations=4", "checkpoint_every=2", *schedules,
                           f"resume={tmp_path / 'killed/checkpoints/iter_000002.pt'}"))
     assert_state_equal(model_state(killed["checkpoint"])["model"], a["model"])
     rows = (tmp_path / "killed/logs/train/scalars/train/iteration.csv").read_text().splitlines()

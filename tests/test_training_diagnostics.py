@@ -15,7 +15,7 @@ from torchrl_suas.runs.config import ConfigError, parse_config, with_added_defau
 from torchrl_suas.runs.stages import MARKER, completed, spec_hash
 from torchrl_suas.recipes.train import run
 from torchrl_suas.training import TrainConfig, make_env, make_loss, make_model, make_optimizer, ppo_update
-from torchrl_suas.training import entropy_coeff_at, policy_statistics, term_gradient_norms
+from torchrl_suas.training import policy_statistics, scheduled_value, term_gradient_norms
 
 from tiny import TINY
 
@@ -90,13 +90,14 @@ def test_gradient_routes_of_the_shared_and_separate_encoder(shared):
     assert (n_value > n_encoder) is (not shared)
 
 
-def test_entropy_schedule():
-    assert entropy_coeff_at("constant", 0.1, 10**9, 100) == 0.1
-    assert entropy_coeff_at("linear", 0.2, 0, 100) == 0.2
-    assert entropy_coeff_at("linear", 0.2, 50, 100) == pytest.approx(0.1)
-    assert entropy_coeff_at("linear", 0.2, 150, 100) == 0.0
-    with pytest.raises(ValueError, match="entropy_schedule"):
-        entropy_coeff_at("cosine", 0.1, 0, 1)
+def test_schedules():
+    assert scheduled_value("constant", 0.1, 10**9, 100) == 0.1
+    assert scheduled_value("linear", 0.2, 0, 100) == 0.2
+    assert scheduled_value("linear", 0.2, 50, 100) == pytest.approx(0.1)
+    assert scheduled_value("linear", 2.5e-4, 75, 100) == pytest.approx(6.25e-5)
+    assert scheduled_value("linear", 0.2, 150, 100) == 0.0
+    with pytest.raises(ValueError, match="schedule"):
+        scheduled_value("cosine", 0.1, 0, 1)
 
 
 def _csv(run_dir, key):
@@ -108,7 +109,8 @@ def _csv(run_dir, key):
 def linear_run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("linear")
     cfg = parse_config(TrainConfig, [f"run_dir={tmp / 'run'}", *TINY, "max_iterations=3", "entropy_coeff=0.3",
-                                     "entropy_schedule=linear", "total_agent_transitions=100000"])
+                                     "entropy_schedule=linear", "lr=1e-3", "lr_schedule=linear",
+                                     "total_agent_transitions=100000"])
     return cfg, run(cfg)
 
 
@@ -119,6 +121,10 @@ def test_linear_schedule_is_logged_with_the_diagnostics(linear_run):
     # iteration i uses c_H * (1 - transitions before it / budget); logged at the transitions after it
     before = [0.0, *steps[:-1]]
     assert [c for _, c in coeff] == pytest.approx([0.3 * (1 - b / 100000) for b in before])
+    assert [lr for _, lr in _csv(cfg.run_dir, "loss/lr")] == pytest.approx([1e-3 * (1 - b / 100000) for b in before])
+    # the optimiser stepped with the annealed rate of the last iteration
+    groups = load_checkpoint(out["checkpoint"])["state"]["optimizer"]["param_groups"]
+    assert [g["lr"] for g in groups] == pytest.approx([1e-3 * (1 - before[-1] / 100000)] * len(groups))
     for key in ("policy/logit_gap_median", "policy/greedy_share/hold", "policy/sampled_share/hold",
                 "grad/loss_objective/encoder", "grad/loss_entropy/policy_head", "grad/loss_critic/value_head",
                 "loss/clip_fraction", "loss/entropy"):
@@ -131,11 +137,12 @@ def test_a_checkpoint_written_before_a_field_existed_resumes(linear_run, tmp_pat
     payload = load_checkpoint(out["checkpoint"])
     payload["state"]["config"].pop("normalize_advantage")  # as written by the code before the field
     old = save_checkpoint(tmp_path / "old.pt", payload["state"], metadata=payload["metadata"])
-    again = parse_config(TrainConfig, [*TINY, "entropy_coeff=0.3", "entropy_schedule=linear",
-                                       "total_agent_transitions=100000", "max_iterations=4", f"resume={old}",
+    again = parse_config(TrainConfig, [*TINY, "entropy_coeff=0.3", "entropy_schedule=linear", "lr=1e-3",
+                                       "lr_schedule=linear", "total_agent_transitions=100000", "max_iterations=4", f"resume={old}",
                                        f"run_dir={tmp_path / 'resumed'}"])
     assert run(again)["iteration"] == 4
-    off = parse_config(TrainConfig, [*TINY, "entropy_coeff=0.3", "entropy_schedule=linear", "max_iterations=4",
+    off = parse_config(TrainConfig, [*TINY, "entropy_coeff=0.3", "entropy_schedule=linear", "lr=1e-3",
+                                     "lr_schedule=linear", "max_iterations=4",
                                      "total_agent_transitions=100000", "normalize_advantage=false",
                                      f"resume={old}", f"run_dir={tmp_path / 'off'}"])
     with pytest.raises(CheckpointError, match="normalize_advantage"):
@@ -154,6 +161,7 @@ def test_stage_records_written_before_a_field_existed(tmp_path):
 
 
 @pytest.mark.parametrize("override, key", [("entropy_schedule=cosine", "entropy_schedule"),
+                                           ("lr_schedule=step", "lr_schedule"),
                                            ("normalize_advantage=maybe", "normalize_advantage"),
                                            ("model.shared_encoder=2", "shared_encoder")])
 def test_bad_factor_values_name_the_key(override, key):

@@ -32,6 +32,7 @@ entropy_coeff: 0.1
 loss_critic_type: l2
 max_grad_norm: 1.0
 entropy_schedule: constant
+lr_schedule: constant
 normalize_advantage: true
 value_norm: true
 value_norm_decay: 0.9

@@ -30,11 +30,11 @@ from torchrl_suas.training.curriculum import CurriculumHook, curriculum_value
 from torchrl_suas.training.diagnostics import ACTION_NAMES, policy_statistics, term_gradient_norms
 from torchrl_suas.training.loop import TrainContext, TrainHook, TrainState, batch_stats, ppo_update, train
 from torchrl_suas.training.resume import RESUME_MUTABLE, save_training_checkpoint
-from torchrl_suas.training.schedules import ENTROPY_SCHEDULES, entropy_coeff_at
+from torchrl_suas.training.schedules import SCHEDULES, scheduled_value
 
 __all__ = [
     "ACTION_NAMES",
-    "ENTROPY_SCHEDULES",
+    "SCHEDULES",
     "PAPER_CURRICULUM",
     "RESUME_MUTABLE",
     "CurriculumHook",
@@ -48,7 +48,7 @@ __all__ = [
     "collector_policy",
     "compute_advantages",
     "curriculum_value",
-    "entropy_coeff_at",
+    "scheduled_value",
     "episode_seed",
     "make_advantage",
     "make_collector",

@@ -14,7 +14,7 @@ from pathlib import Path
 from torchrl_suas.evaluation.suite import TARGETS
 from torchrl_suas.models import SUASActorCriticConfig
 from torchrl_suas.runs.config import ConfigError, RecipeConfig, check, check_backend, check_loadable, checkpoint_path
-from torchrl_suas.training.schedules import ENTROPY_SCHEDULES
+from torchrl_suas.training.schedules import SCHEDULES
 from torchrl_suas.transforms.attacks import ATTACKS
 
 __all__ = ["TrainConfig", "RobustConfig", "CollectorConfig", "PAPER_CURRICULUM", "CURRICULUM_MODES", "ATTACK_TARGETS"]
@@ -72,6 +72,8 @@ class TrainConfig(RecipeConfig):
             of the whole update (*ours*).
         entropy_schedule: ``constant`` (the paper) or ``linear`` (c_H annealed to 0 over the budget,
             :mod:`torchrl_suas.training.schedules`).
+        lr_schedule: ``constant`` (the paper) or ``linear`` (the learning rate annealed to 0 over the
+            budget, *ours*; :mod:`torchrl_suas.training.schedules`).
         normalize_advantage: standardise the advantages of the active aircraft of each batch (*ours*,
             common PPO practice; the paper does not say).
         value_norm: the critic predicts standardised returns (running mean/std of the GAE value
@@ -110,6 +112,7 @@ class TrainConfig(RecipeConfig):
     loss_critic_type: str = "l2"
     max_grad_norm: float = 1.0
     entropy_schedule: str = "constant"
+    lr_schedule: str = "constant"
     normalize_advantage: bool = True
     value_norm: bool = True
     value_norm_decay: float = 0.9
@@ -133,8 +136,8 @@ class TrainConfig(RecipeConfig):
         check(self.entropy_coeff >= 0, "entropy_coeff", ">= 0", self.entropy_coeff)
         check(self.max_grad_norm > 0, "max_grad_norm", "> 0", self.max_grad_norm)
         check(0 <= self.value_norm_decay < 1, "value_norm_decay", "in [0, 1)", self.value_norm_decay)
-        check(self.entropy_schedule in ENTROPY_SCHEDULES, "entropy_schedule", f"one of {', '.join(ENTROPY_SCHEDULES)}",
-              self.entropy_schedule)
+        for name in ("entropy_schedule", "lr_schedule"):
+            check(getattr(self, name) in SCHEDULES, name, f"one of {', '.join(SCHEDULES)}", getattr(self, name))
         check(self.loss_critic_type in ("l2", "l1", "smooth_l1"), "loss_critic_type", "one of l2, l1, smooth_l1",
               self.loss_critic_type)
         horizon = self.scenario().horizon

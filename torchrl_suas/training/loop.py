@@ -75,7 +75,7 @@ from torchrl_suas.training.builders import (
 from torchrl_suas.training.config import TrainConfig
 from torchrl_suas.training.diagnostics import policy_statistics, term_gradient_norms
 from torchrl_suas.training.resume import hook_name, load_resume, save_training_checkpoint, start_fork, truncate_csv_logs
-from torchrl_suas.training.schedules import entropy_coeff_at
+from torchrl_suas.training.schedules import scheduled_value
 
 __all__ = ["TrainState", "TrainContext", "TrainHook", "train", "ppo_update", "batch_stats"]
 
@@ -351,10 +351,13 @@ def train(
             rows = prepare_batch(data, ac.critic, gae, value_norm=value_norm, normalize=cfg.normalize_advantage)
             if isinstance(loss, RobustClipPPOLoss):
                 loss.add_teacher_logits(rows)
-            entropy_coeff = entropy_coeff_at(cfg.entropy_schedule, cfg.entropy_coeff, state.agent_transitions,
-                                             cfg.total_agent_transitions)
+            entropy_coeff = scheduled_value(cfg.entropy_schedule, cfg.entropy_coeff, state.agent_transitions,
+                                            cfg.total_agent_transitions)
             if isinstance(getattr(loss, "entropy_coeff", None), torch.Tensor):
                 loss.entropy_coeff.fill_(entropy_coeff)
+            lr = scheduled_value(cfg.lr_schedule, cfg.lr, state.agent_transitions, cfg.total_agent_transitions)
+            for group in optimizer.param_groups:
+                group["lr"] = lr
             losses = ppo_update(cfg, rows, loss, optimizer, groups=ac.parameter_groups())
             collector.update_policy_weights_()
             t2 = time.perf_counter()
@@ -381,6 +384,7 @@ def train(
                 "time/cpu_s": state.cpu_time,
             }
             metrics["loss/entropy_coeff"] = entropy_coeff
+            metrics["loss/lr"] = lr
             metrics.update({(k if k.startswith("grad/") else f"loss/{k}"): v for k, v in losses.items()})
             metrics.update(decisiveness)
             metrics.update({k: v for k, v in stats.items() if k.startswith("episode/")})
