@@ -84,7 +84,10 @@ def test_checkpoint_round_trip_via_load_actor_critic(smoke_run):
     assert td[ACTION_KEY].shape == (3, 8)
 
 
-@pytest.mark.parametrize("schedules", [(), ("lr_schedule=linear", "entropy_schedule=linear", "total_agent_transitions=20000")], ids=["constant", "linear"])
+LINEAR_SCHEDULES = ("lr_schedule=linear", "entropy_schedule=linear", "total_agent_transitions=20000")
+
+
+@pytest.mark.parametrize("schedules", [(), LINEAR_SCHEDULES], ids=["constant", "linear"])
 def test_resume_is_bit_identical(tmp_path, schedules):
     full = train(tiny_cfg(tmp_path, "full", "max_iterations=4", "checkpoint_every=2", *schedules))
     part = run(tiny_cfg(tmp_path, "part", "max_iterations=2", *schedules))

@@ -138,8 +138,8 @@ def test_a_checkpoint_written_before_a_field_existed_resumes(linear_run, tmp_pat
     payload["state"]["config"].pop("normalize_advantage")  # as written by the code before the field
     old = save_checkpoint(tmp_path / "old.pt", payload["state"], metadata=payload["metadata"])
     again = parse_config(TrainConfig, [*TINY, "entropy_coeff=0.3", "entropy_schedule=linear", "lr=1e-3",
-                                       "lr_schedule=linear", "total_agent_transitions=100000", "max_iterations=4", f"resume={old}",
-                                       f"run_dir={tmp_path / 'resumed'}"])
+                                       "lr_schedule=linear", "total_agent_transitions=100000", "max_iterations=4",
+                                       f"resume={old}", f"run_dir={tmp_path / 'resumed'}"])
     assert run(again)["iteration"] == 4
     off = parse_config(TrainConfig, [*TINY, "entropy_coeff=0.3", "entropy_schedule=linear", "lr=1e-3",
                                      "lr_schedule=linear", "max_iterations=4",
