@@ -34,9 +34,9 @@ from torchrl_suas.training.schedules import SCHEDULES, scheduled_value
 
 __all__ = [
     "ACTION_NAMES",
-    "SCHEDULES",
     "PAPER_CURRICULUM",
     "RESUME_MUTABLE",
+    "SCHEDULES",
     "CurriculumHook",
     "RobustConfig",
     "TrainConfig",
@@ -48,7 +48,6 @@ __all__ = [
     "collector_policy",
     "compute_advantages",
     "curriculum_value",
-    "scheduled_value",
     "episode_seed",
     "make_advantage",
     "make_collector",
@@ -64,6 +63,7 @@ __all__ = [
     "prepare_batch",
     "ppo_update",
     "save_training_checkpoint",
+    "scheduled_value",
     "start_episode",
     "term_gradient_norms",
     "train",
