@@ -15,7 +15,7 @@ for K in 0 1 2 3 4; do
     teacher=$TEACHER attacks=strongest 'action_modes=[greedy,sampled]' 'corruption_probs=[0,0.15,0.35,0.5,0.95]' \
     episodes=100 eval_seed=$((20000 + 1000 * K)) workers=1 threads=1 progress=false run_dir=seed$K/eval
 done
-# the KL-term test of the annealed-rate stage (once all five seeds are in):
+# the KL-term test of the annealed-rate stage:
 python tools/headline.py docs/results/tuned-strongest-100 --add docs/results/robust-warm-d005-lra-strongest-100 \
   --add docs/results/neither-warm-d005-lra-strongest-100 --robust warm_d005_lra --vs neither_warm_d005_lra \
   --per-seed --power 1
