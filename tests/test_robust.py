@@ -15,7 +15,7 @@ from torchrl_suas.recipes.robust import run
 from torchrl_suas.training import CurriculumHook, RobustConfig, TrainHook, curriculum_value
 from torchrl_suas.training.builders import load_teacher, make_env
 from torchrl_suas.training.phases import train_robust
-from torchrl_suas.transforms import airspace_spoof_transform
+from torchrl_suas.transforms import airspace_kappa, airspace_spoof_transform
 from torchrl_suas.recipes.train import TrainConfig
 from torchrl_suas.recipes.train import run as train_run
 from torchrl_suas.runs.config import ConfigError, parse_config
@@ -181,11 +181,64 @@ def test_the_training_adversary_differentiates_the_chosen_critic(teacher, tmp_pa
         assert not torch.equal(teacher_xi, spy.batches[0][0].get(("agents", "observation_adv")))
 
 
+class _CaptureActors(TrainHook):
+    """Each raw batch, a copy of the actor that was live while it was collected, and whether the
+    transform's attack held that very actor."""
+
+    def __init__(self):
+        self.batches = []
+
+    def on_batch(self, ctx, data):
+        held = getattr(ctx.env.transform.attack, "policy", None) is ctx.ac.policy
+        self.batches.append((data.clone(), copy.deepcopy(ctx.ac.policy), held))
+
+
+def _kl_to(actor, data, obs):
+    """Mean over active aircraft of ``KL(pi(.|S) || pi(.|obs))`` under ``actor`` (eq:inv_kl's KL)."""
+    def log_probs(x):
+        td = data.clone()
+        td.set(("agents", "observation"), x)
+        with torch.no_grad():
+            return torch.log_softmax(actor.get_dist(td).logits, -1)
+    p, q = log_probs(data.get(("agents", "observation_clean"))), log_probs(obs)
+    kl = (p.exp() * (p - q)).sum(-1)
+    return float(kl[data.get(("agents", "mask")).reshape(kl.shape)].mean())
+
+
+def test_the_actor_adversary_maximises_the_learners_own_kl(tmp_path):
+    """attack=policy_kl attack_target=policy_actor: the transform attacks the actor being trained (by
+    reference, at every collection), Xi lies in Omega(S), and the KL of eq:inv_kl at Xi under the
+    actor that collected it exceeds the KL at the paper's teacher-critic Xi and at a uniform point of
+    the box. Warm-started from the shipped teacher: a trained actor, sensitive to the box."""
+    spy = _CaptureActors()
+    small = [a for a in TINY if not a.startswith("model.")]  # the shipped teacher's architecture
+    cfg = parse_config(RobustConfig, [f"run_dir={tmp_path / 'actor'}", *small, "teacher=nominal_tuned", "warm_start=true",
+                                      "curriculum=[1.0]", "max_iterations=3", "attack=policy_kl",
+                                      "attack_target=policy_actor"])
+    train_robust(cfg, hooks=[spy])
+    teacher_critic = load_teacher(cfg, make_env(cfg, 1)).critic
+    paper = airspace_spoof_transform(teacher_critic, kappa_dg=cfg.kappa_dg)
+    kappa = airspace_kappa(cfg.kappa_dg)
+    generator = torch.Generator().manual_seed(0)
+    assert len(spy.batches) == 3
+    for data, actor, held in spy.batches:
+        assert held
+        data = data[:, 1:]  # the first step is the previous collection's last observation
+        clean, adv = data.get(("agents", "observation_clean")), data.get(("agents", "observation_adv"))
+        assert bool(((adv - clean).abs() <= kappa + 1e-4).all())  # Omega(S), eq:uncertainty_set
+        uniform = clean + kappa * (2 * torch.rand(clean.shape, generator=generator) - 1)
+        own = _kl_to(actor, data, adv)
+        assert own > 1.2 * _kl_to(actor, data, paper.adversarial_observation(data))
+        assert own > 2.0 * _kl_to(actor, data, torch.where(adv != clean, uniform, clean))
+
+
 @pytest.mark.parametrize("extra, match", [
-    (["attack_target=actor"], r"^attack_target: must be teacher or policy_critic"),
+    (["attack_target=actor"], r"^attack_target: must be teacher or policy_critic or policy_actor"),
     (["attack=noise"], r"^attack: must be one of"),
-    (["attack_target=policy_critic", "attack=uniform"], r"^attack: must be a critic attack"),
+    (["attack_target=policy_critic", "attack=uniform"], r"^attack: must be first_order or pgd with attack_target=policy_critic"),
+    (["attack_target=policy_actor"], r"^attack: must be policy_kl with attack_target=policy_actor"),
     (["attack_target=policy_critic", "collector.backend=ray"], r"^collector\.backend: must be local"),
+    (["attack_target=policy_actor", "attack=policy_kl", "collector.backend=ray"], r"^collector\.backend: must be local"),
 ])
 def test_a_bad_adversary_is_a_config_error(teacher, tmp_path, extra, match):
     with pytest.raises(ConfigError, match=match):
@@ -194,12 +247,13 @@ def test_a_bad_adversary_is_a_config_error(teacher, tmp_path, extra, match):
 
 
 # ------------------------------------------------------------------------------------ resume
-@pytest.mark.parametrize("target", ["teacher", "policy_critic"])
+@pytest.mark.parametrize("target", ["teacher", "policy_critic", "policy_actor"])
 def test_resume_of_a_robust_run_is_bit_identical(teacher, tmp_path, target):
     # budget 1000: R = 0.3 while < 500 transitions were spent (iterations 1-2, ~520), then 0.6, so the
     # curriculum (and the transform's corruption draws) change across the resume point; with
-    # attack_target=policy_critic the adversary reads the trained critic, restored from the checkpoint
-    args = ["curriculum=[0.3,0.6]", "total_agent_transitions=1000", "checkpoint_every=2", f"attack_target={target}"]
+    # a learner target the adversary reads the trained critic or actor, restored from the checkpoint
+    args = ["curriculum=[0.3,0.6]", "total_agent_transitions=1000", "checkpoint_every=2", f"attack_target={target}",
+            *(["attack=policy_kl"] if target == "policy_actor" else [])]
     full = run(robust_cfg(tmp_path, "full", teacher, *args, "max_iterations=4"))
     assert full["iteration"] == 4
     part = run(robust_cfg(tmp_path, "part", teacher, *args, "max_iterations=2"))

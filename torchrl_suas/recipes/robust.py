@@ -6,7 +6,8 @@ It runs the phase-1 loop (:func:`torchrl_suas.training.loop.train`) with three p
 
 - env: :class:`~torchrl_suas.envs.AirspaceEnv` + :class:`~torchrl_suas.transforms.GPSSpoofTransform`
   driven by the frozen teacher critic ``V_phi_bar`` throughout (``eq:nominal_teacher_adv_state``;
-  ``attack_target=policy_critic``, ours: by the critic being trained, :mod:`torchrl_suas.training.adversary`);
+  ``attack_target=policy_critic`` / ``policy_actor``, ours: by the critic / actor being trained,
+  :mod:`torchrl_suas.training.adversary`);
 - loss: :class:`~torchrl_suas.losses.RobustClipPPOLoss` with the frozen teacher actor
   ``pi_theta_bar`` (``eq:total_loss``); its value loss is on the observed, possibly corrupted,
   observation (``eq:robust_value_loss``), and GAE runs on the realised contaminated rollouts;

@@ -38,6 +38,7 @@ from torchrl_suas.models import SUASActorCritic, make_actor_critic
 from torchrl_suas.models.loading import load_actor_critic
 from torchrl_suas.training.config import RobustConfig, TrainConfig
 from torchrl_suas.transforms import airspace_spoof_transform
+from torchrl_suas.transforms.attacks import make_attack
 
 __all__ = [
     "EnvFactory",
@@ -164,11 +165,14 @@ def load_teacher(cfg: RobustConfig, env: EnvBase) -> SUASActorCritic:
 
 
 def make_robust_env(cfg: RobustConfig, num_envs: int | None = None, seed: int | None = None):
-    """``AirspaceEnv`` + ``GPSSpoofTransform`` whose gradient comes from the frozen teacher critic."""
+    """``AirspaceEnv`` + ``GPSSpoofTransform`` whose gradient comes from the frozen teacher critic (the
+    teacher's actor for ``attack=policy_kl``; a learner target replaces it before the first collection,
+    :mod:`~torchrl_suas.training.adversary`)."""
     base = make_env(cfg, num_envs, seed)
     teacher = load_teacher(cfg, base)
+    attack = make_attack(cfg.attack, policy=teacher.policy) if cfg.attack == "policy_kl" else cfg.attack
     spoof = airspace_spoof_transform(teacher.critic, kappa_dg=cfg.kappa_dg, corruption_prob=0.0,
-                                     attack=cfg.attack, seed=cfg.seed if seed is None else seed)
+                                     attack=attack, seed=cfg.seed if seed is None else seed)
     return TransformedEnv(base, spoof)
 
 

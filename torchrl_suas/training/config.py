@@ -22,8 +22,8 @@ __all__ = ["TrainConfig", "RobustConfig", "CollectorConfig", "PAPER_CURRICULUM",
 #: The R values of the paper's phase-2 curriculum (Algorithm 1, line 7).
 PAPER_CURRICULUM = (0.0, 0.05, 0.15, 0.25, 0.35, 0.5)
 CURRICULUM_MODES = ("staged", "sampled")
-#: Whose critic the phase-2 adversary differentiates (:mod:`torchrl_suas.training.adversary`).
-ATTACK_TARGETS = ("teacher", "policy_critic")
+#: Whose network the phase-2 adversary differentiates (:mod:`torchrl_suas.training.adversary`).
+ATTACK_TARGETS = ("teacher", "policy_critic", "policy_actor")
 
 
 @dataclass
@@ -188,8 +188,9 @@ class RobustConfig(TrainConfig):
     inv_grad_through_clean: see :class:`~torchrl_suas.losses.RobustClipPPOLoss` (default true).
     curriculum: the R values (paper: 0, 0.05, 0.15, 0.25, 0.35, 0.5); curriculum_mode staged|sampled.
     attack: the training adversary (paper: first_order); kappa_dg: kappa of d_g in metres (ours: 60).
-    attack_target: whose critic ``attack`` differentiates: ``teacher`` (paper, frozen) or ``policy_critic``
-        (*ours*: the critic being trained, :mod:`torchrl_suas.training.adversary`; first_order or pgd).
+    attack_target: whose network ``attack`` differentiates: ``teacher`` (paper, frozen; ``policy_kl`` reads
+        its actor), ``policy_critic`` (*ours*: the critic being trained; first_order or pgd) or
+        ``policy_actor`` (*ours*: the actor being trained; policy_kl), :mod:`torchrl_suas.training.adversary`.
     warm_start: initialise (theta, phi) from the teacher instead of fresh weights.
     """
 
@@ -223,11 +224,13 @@ class RobustConfig(TrainConfig):
         check(self.kappa_dg >= 0, "kappa_dg", ">= 0 m", self.kappa_dg)
         check(self.attack in ATTACKS, "attack", f"one of {sorted(ATTACKS)}", self.attack)
         check(self.attack_target in ATTACK_TARGETS, "attack_target", " or ".join(ATTACK_TARGETS), self.attack_target)
-        if self.attack_target == "policy_critic":
-            check("policy_critic" in TARGETS.get(self.attack, ()), "attack",
-                  "a critic attack (first_order or pgd) with attack_target=policy_critic", self.attack)
+        if self.attack_target != "teacher":
+            fits = [name for name, targets in TARGETS.items() if self.attack_target in targets]
+            check(self.attack in fits, "attack", f"{' or '.join(fits)} with attack_target={self.attack_target}",
+                  self.attack)
             check(self.collector.backend == "local", "collector.backend",
-                  "local with attack_target=policy_critic (the attack reads the learner's critic)", self.collector.backend)
+                  f"local with attack_target={self.attack_target} (the attack reads the learner's network)",
+                  self.collector.backend)
         check(self.collector_workers == 1, "collector_workers",
               "1 (the curriculum sets corruption_prob on the collector's env in this process)", self.collector_workers)
 
