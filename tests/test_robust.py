@@ -189,7 +189,8 @@ class _CaptureActors(TrainHook):
         self.batches = []
 
     def on_batch(self, ctx, data):
-        held = getattr(ctx.env.transform.attack, "policy", None) is ctx.ac.policy
+        attacked = getattr(ctx.env.transform.attack, "policy", None)
+        held = "learner" if attacked is ctx.ac.policy else "other" if attacked is not None else None
         self.batches.append((data.clone(), copy.deepcopy(ctx.ac.policy), held))
 
 
@@ -205,16 +206,19 @@ def _kl_to(actor, data, obs):
     return float(kl[data.get(("agents", "mask")).reshape(kl.shape)].mean())
 
 
-def test_the_actor_adversary_maximises_the_learners_own_kl(tmp_path):
+@pytest.mark.parametrize("target, holds", [("policy_actor", "learner"), ("teacher", "other")])
+def test_the_actor_adversary_maximises_the_learners_own_kl(tmp_path, target, holds):
     """attack=policy_kl attack_target=policy_actor: the transform attacks the actor being trained (by
     reference, at every collection), Xi lies in Omega(S), and the KL of eq:inv_kl at Xi under the
     actor that collected it exceeds the KL at the paper's teacher-critic Xi and at a uniform point of
-    the box. Warm-started from the shipped teacher: a trained actor, sensitive to the box."""
+    the box. Warm-started from the shipped teacher: a trained actor, sensitive to the box. With
+    attack_target=teacher the attack holds the frozen teacher's actor instead (near the learner's
+    after three iterations from its weights, so the KL inequalities hold there too)."""
     spy = _CaptureActors()
     small = [a for a in TINY if not a.startswith("model.")]  # the shipped teacher's architecture
     cfg = parse_config(RobustConfig, [f"run_dir={tmp_path / 'actor'}", *small, "teacher=nominal_tuned", "warm_start=true",
                                       "curriculum=[1.0]", "max_iterations=3", "attack=policy_kl",
-                                      "attack_target=policy_actor"])
+                                      f"attack_target={target}"])
     train_robust(cfg, hooks=[spy])
     teacher_critic = load_teacher(cfg, make_env(cfg, 1)).critic
     paper = airspace_spoof_transform(teacher_critic, kappa_dg=cfg.kappa_dg)
@@ -222,7 +226,7 @@ def test_the_actor_adversary_maximises_the_learners_own_kl(tmp_path):
     generator = torch.Generator().manual_seed(0)
     assert len(spy.batches) == 3
     for data, actor, held in spy.batches:
-        assert held
+        assert held == holds
         data = data[:, 1:]  # the first step is the previous collection's last observation
         clean, adv = data.get(("agents", "observation_clean")), data.get(("agents", "observation_adv"))
         assert bool(((adv - clean).abs() <= kappa + 1e-4).all())  # Omega(S), eq:uncertainty_set
