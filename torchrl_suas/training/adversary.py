@@ -25,9 +25,9 @@ from torchrl_suas.transforms.attacks import make_attack
 
 __all__ = ["LEARNER_TARGETS", "LearnerAdversaryHook"]
 
-#: ``attack_target`` -> the keyword of :func:`~torchrl_suas.transforms.attacks.make_attack` that
-#: receives the learner's network, and the :class:`~torchrl_suas.models.SUASActorCritic` attribute.
-LEARNER_TARGETS = {"policy_critic": ("critic", "critic"), "policy_actor": ("policy", "policy")}
+#: ``attack_target`` -> the learner's network: its :class:`~torchrl_suas.models.SUASActorCritic`
+#: attribute, which is also the keyword of :func:`~torchrl_suas.transforms.attacks.make_attack` taking it.
+LEARNER_TARGETS = {"policy_critic": "critic", "policy_actor": "policy"}
 
 
 class LearnerAdversaryHook(TrainHook):
@@ -46,9 +46,9 @@ class LearnerAdversaryHook(TrainHook):
     def __init__(self, target: str):
         if target not in LEARNER_TARGETS:
             raise ValueError(f"LearnerAdversaryHook: target must be one of {sorted(LEARNER_TARGETS)}, got {target!r}")
-        self.keyword, self.attribute = LEARNER_TARGETS[target]
+        self.network = LEARNER_TARGETS[target]
 
     def on_iteration_start(self, ctx: TrainContext) -> None:
-        transform, network = ctx.env.transform, getattr(ctx.ac, self.attribute)
-        if getattr(transform.attack, self.keyword, None) is not network:
-            transform.attack = make_attack(ctx.cfg.attack, **{self.keyword: network})
+        transform, network = ctx.env.transform, getattr(ctx.ac, self.network)
+        if getattr(transform.attack, self.network, None) is not network:
+            transform.attack = make_attack(ctx.cfg.attack, **{self.network: network})
