@@ -39,3 +39,16 @@ for folder in ("robust-warm-d005-mad-strongest-100", "robust-warm-d005-last-stro
     for (mode, attack), means in sorted(cells.items()):
         print(folder, mode, attack, f"{sum(means) / len(means):.2f}", len(means))
 PY
+# the logged invariance KL and the gradient share of loss_inv through the shared encoder (run folders of the trainings
+# above, wk-seed<K>, beside the teacher-critic runs wv-seed<K>):
+python - <<'PY'
+import csv, statistics
+def log(run, key):
+    return [float(row[1]) for row in csv.reader(open(f"{run}/logs/robust/scalars/{key}.csv"))]
+for stage in ("wv", "wk"):
+    for k in range(5):
+        run = f"{stage}-seed{k}"
+        kl = log(run, "loss/kl_inv")
+        share = statistics.mean(log(run, "grad/loss_inv/encoder")[-20:]) / statistics.mean(log(run, "grad/loss_objective/encoder")[-20:])
+        print(run, f"kl_inv first {kl[0]:.3f}", f"last 10 {statistics.mean(kl[-10:]):.3f}", f"grad share {share:.4f}")
+PY
