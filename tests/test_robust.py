@@ -146,13 +146,18 @@ def test_warm_start_with_another_architecture_is_a_config_error(teacher, tmp_pat
 
 # ------------------------------------------------------------------------------------ adversary
 class _CaptureBatches(TrainHook):
-    """Each raw batch with a copy of the critic that was live while it was collected."""
+    """Each raw batch, a copy of the learner's ``network`` (``critic`` or ``policy``) that was live
+    while it was collected, and whose network of that kind the transform's attack held: ``"learner"``,
+    ``"other"`` (the teacher's) or ``None`` (an attack reading none)."""
 
-    def __init__(self):
-        self.batches = []
+    def __init__(self, network="critic"):
+        self.network, self.batches = network, []
 
     def on_batch(self, ctx, data):
-        self.batches.append((data.clone(), copy.deepcopy(ctx.ac.critic)))
+        live = getattr(ctx.ac, self.network)
+        attacked = getattr(ctx.env.transform.attack, self.network, None)
+        held = "learner" if attacked is live else "other" if attacked is not None else None
+        self.batches.append((data.clone(), copy.deepcopy(live), held))
 
 
 @pytest.mark.parametrize("target", ["teacher", "policy_critic"])
@@ -163,13 +168,13 @@ def test_the_training_adversary_differentiates_the_chosen_critic(teacher, tmp_pa
     spy = _CaptureBatches()
     cfg = robust_cfg(tmp_path, target, teacher, "curriculum=[1.0]", "max_iterations=3", f"attack_target={target}")
     train_robust(cfg, hooks=[spy])
-    critics = [load_teacher(cfg, make_env(cfg, 1)).critic] * 3 if target == "teacher" else [c for _, c in spy.batches]
+    critics = [load_teacher(cfg, make_env(cfg, 1)).critic] * 3 if target == "teacher" else [c for _, c, _ in spy.batches]
     assert len(spy.batches) == 3
 
     def xi(critic, data):
         return airspace_spoof_transform(critic, kappa_dg=cfg.kappa_dg).adversarial_observation(data)
 
-    for i, (data, _) in enumerate(spy.batches):
+    for i, (data, _, _) in enumerate(spy.batches):
         adv = data.get(("agents", "observation_adv"))
         expected = xi(critics[i], data)
         torch.testing.assert_close(adv[:, 1:], expected[:, 1:], rtol=0, atol=1e-5)
@@ -179,19 +184,6 @@ def test_the_training_adversary_differentiates_the_chosen_critic(teacher, tmp_pa
     if target == "policy_critic":  # a cold start: the trained critic is not the teacher's
         teacher_xi = xi(load_teacher(cfg, make_env(cfg, 1)).critic, spy.batches[0][0])
         assert not torch.equal(teacher_xi, spy.batches[0][0].get(("agents", "observation_adv")))
-
-
-class _CaptureActors(TrainHook):
-    """Each raw batch, a copy of the actor that was live while it was collected, and whether the
-    transform's attack held that very actor."""
-
-    def __init__(self):
-        self.batches = []
-
-    def on_batch(self, ctx, data):
-        attacked = getattr(ctx.env.transform.attack, "policy", None)
-        held = "learner" if attacked is ctx.ac.policy else "other" if attacked is not None else None
-        self.batches.append((data.clone(), copy.deepcopy(ctx.ac.policy), held))
 
 
 def _kl_to(actor, data, obs):
@@ -214,7 +206,7 @@ def test_the_actor_adversary_maximises_the_learners_own_kl(tmp_path, target, hol
     the box. Warm-started from the shipped teacher: a trained actor, sensitive to the box. With
     attack_target=teacher the attack holds the frozen teacher's actor instead (near the learner's
     after three iterations from its weights, so the KL inequalities hold there too)."""
-    spy = _CaptureActors()
+    spy = _CaptureBatches("policy")
     small = [a for a in TINY if not a.startswith("model.")]  # the shipped teacher's architecture
     cfg = parse_config(RobustConfig, [f"run_dir={tmp_path / 'actor'}", *small, "teacher=nominal_tuned", "warm_start=true",
                                       "curriculum=[1.0]", "max_iterations=3", "attack=policy_kl",

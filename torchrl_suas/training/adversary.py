@@ -20,35 +20,32 @@ collection; the teacher still supplies ``pi_theta_bar`` for the anchor term and,
 
 from __future__ import annotations
 
+from torchrl_suas.evaluation.suite import AttackSpec
 from torchrl_suas.training.loop import TrainContext, TrainHook
-from torchrl_suas.transforms.attacks import make_attack
 
-__all__ = ["LEARNER_TARGETS", "LearnerAdversaryHook"]
-
-#: ``attack_target`` -> the learner's network: its :class:`~torchrl_suas.models.SUASActorCritic`
-#: attribute, which is also the keyword of :func:`~torchrl_suas.transforms.attacks.make_attack` taking it.
-LEARNER_TARGETS = {"policy_critic": "critic", "policy_actor": "policy"}
+__all__ = ["LearnerAdversaryHook"]
 
 
 class LearnerAdversaryHook(TrainHook):
-    """Points the transform's ``cfg.attack`` at the trained critic or actor of ``ctx.ac`` (by reference).
+    """Points the transform's attack at the trained critic or actor of ``ctx.ac`` (by reference).
 
-    The attack holds the network itself, not a copy, so every collection differentiates the current
-    weights. Input gradients only: no parameter's ``.grad`` is touched
+    The attack is built by :meth:`AttackSpec.build <torchrl_suas.evaluation.AttackSpec.build>` on the
+    learner, as the evaluation suite builds its white-box entries, before every collection. It holds
+    the network itself, not a copy, so every collection differentiates the current weights. Input
+    gradients only: no parameter's ``.grad`` is touched
     (:func:`~torchrl_suas.transforms.attacks.gradient.objective_and_grad`).
 
     Args:
-        target: ``policy_critic`` or ``policy_actor`` (a key of :data:`LEARNER_TARGETS`).
+        spec: a white-box entry, ``first_order@policy_critic``, ``pgd@policy_critic`` or
+            ``policy_kl@policy_actor`` (``AttackSpec(cfg.attack, cfg.attack_target)``).
     """
 
     name = "adversary"
 
-    def __init__(self, target: str):
-        if target not in LEARNER_TARGETS:
-            raise ValueError(f"LearnerAdversaryHook: target must be one of {sorted(LEARNER_TARGETS)}, got {target!r}")
-        self.network = LEARNER_TARGETS[target]
+    def __init__(self, spec: AttackSpec):
+        if not spec.white_box:
+            raise ValueError(f"LearnerAdversaryHook: {spec.label} does not differentiate the learner")
+        self.spec = spec
 
     def on_iteration_start(self, ctx: TrainContext) -> None:
-        transform, network = ctx.env.transform, getattr(ctx.ac, self.network)
-        if getattr(transform.attack, self.network, None) is not network:
-            transform.attack = make_attack(ctx.cfg.attack, **{self.network: network})
+        ctx.env.transform.attack = self.spec.build(model=ctx.ac)[1]

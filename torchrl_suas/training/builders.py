@@ -21,6 +21,7 @@ from torchrl.objectives import ClipPPOLoss, ValueEstimators
 from torchrl.objectives.value import GAE
 
 from torchrl_suas.envs import AirspaceEnv
+from torchrl_suas.evaluation.suite import TARGETS, AttackSpec
 from torchrl_suas.envs.keys import (
     ACTION_KEY,
     ADVANTAGE_KEY,
@@ -38,7 +39,6 @@ from torchrl_suas.models import SUASActorCritic, make_actor_critic
 from torchrl_suas.models.loading import load_actor_critic
 from torchrl_suas.training.config import RobustConfig, TrainConfig
 from torchrl_suas.transforms import airspace_spoof_transform
-from torchrl_suas.transforms.attacks import make_attack
 
 __all__ = [
     "EnvFactory",
@@ -170,7 +170,7 @@ def make_robust_env(cfg: RobustConfig, num_envs: int | None = None, seed: int | 
     :mod:`~torchrl_suas.training.adversary`)."""
     base = make_env(cfg, num_envs, seed)
     teacher = load_teacher(cfg, base)
-    attack = make_attack(cfg.attack, policy=teacher.policy) if cfg.attack == "policy_kl" else cfg.attack
+    attack = AttackSpec(cfg.attack, "teacher" if cfg.attack in TARGETS else None).build(teacher=teacher)[1]
     spoof = airspace_spoof_transform(teacher.critic, kappa_dg=cfg.kappa_dg, corruption_prob=0.0,
                                      attack=attack, seed=cfg.seed if seed is None else seed)
     return TransformedEnv(base, spoof)

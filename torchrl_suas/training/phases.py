@@ -16,6 +16,7 @@ from __future__ import annotations
 import functools
 from typing import Sequence
 
+from torchrl_suas.evaluation.suite import AttackSpec
 from torchrl_suas.training.adversary import LearnerAdversaryHook
 from torchrl_suas.training.builders import load_teacher, make_env, make_loss, make_robust_env, make_robust_loss
 from torchrl_suas.training.config import RobustConfig, TrainConfig
@@ -42,7 +43,8 @@ def train_robust(cfg: RobustConfig, hooks: Sequence[TrainHook] = ()) -> dict:
         if cfg.warm_start:
             ac.operator.load_state_dict(teacher.operator.state_dict())
 
-    adversary = [] if cfg.attack_target == "teacher" else [LearnerAdversaryHook(cfg.attack_target)]
+    spec = AttackSpec(cfg.attack, cfg.attack_target)
+    adversary = [LearnerAdversaryHook(spec)] if spec.white_box else []
     return train(cfg, recipe="robust", env_factory=make_robust_env,
                  loss_factory=functools.partial(make_robust_loss, teacher_policy=teacher.policy),
                  hooks=[CurriculumHook(), *adversary, *hooks], init_model=init_model)
