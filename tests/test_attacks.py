@@ -20,6 +20,7 @@ from torchrl_suas.transforms import (
     DragOffAttack,
     FirstOrderAttack,
     GPSSpoofTransform,
+    MixedAttack,
     PGDAttack,
     PolicyKLAttack,
     SharedSourceAttack,
@@ -467,3 +468,83 @@ def test_project_is_exact_on_zero_kappa():
     xi = torch.tensor([float("nan"), 10.0, -10.0])
     out = project(xi, s, torch.tensor([0.0, 0.5, 1.0]))
     assert out.tolist() == [1.0, 2.5, 2.0]
+
+
+# --------------------------------------------------------------------------- mixed attack
+class _Shift(UniformAttack):
+    """A deterministic stateless attack: ``Xi = S + c * kappa``."""
+
+    def __init__(self, c: float):
+        super().__init__()
+        self.c = c
+
+    def forward(self, obs, kappa, ctx):
+        return obs + self.c * kappa
+
+
+def test_mixed_attack_draws_a_component_per_agent_by_inverse_cdf():
+    """weights [1, 3] -> probabilities [0.25, 0.75]: an agent whose uniform draw u is < 0.25 gets the
+    first component's Xi, the others the second's; the draw is the generator's next [*agent_shape]."""
+    mix = MixedAttack([_Shift(1.0), _Shift(-1.0)], weights=[1, 3])
+    assert mix.probabilities.tolist() == [0.25, 0.75]
+    obs, kappa = torch.zeros(4, 50, 6), torch.full((6,), 2.0)
+    xi = mix(obs, kappa, AttackContext(generator=torch.Generator().manual_seed(3)))
+    u = torch.rand(4, 50, generator=torch.Generator().manual_seed(3))
+    expected = torch.where((u < 0.25)[..., None], 2.0, -2.0).expand(4, 50, 6)
+    assert torch.equal(xi, expected)
+    share = float((xi[..., 0] > 0).float().mean())
+    assert 0.15 < share < 0.35  # 200 draws at p = 0.25
+    assert torch.equal(MixedAttack([_Shift(0.5)])(obs, kappa, AttackContext()), obs + 1.0)  # one component
+
+
+def test_mixed_attack_gives_each_agent_its_components_xi():
+    """A mixture of the first-order attack on two critics: every agent's Xi is exactly that of one of
+    them (the chosen one), and both are chosen."""
+    critics = [RowMLP(3, 6, 1, scale=1000.0) for _ in range(2)]
+    attacks = [FirstOrderAttack(critic=c) for c in critics]
+    obs = airspace_td(3, 8, 2, seed=1)[OBS]
+    kappa = airspace_kappa()
+    ctx = AttackContext(generator=torch.Generator().manual_seed(0), event_dims=2)
+    xi = MixedAttack(attacks)(obs, kappa, ctx)
+    each = [a(obs, kappa, AttackContext(event_dims=2)) for a in attacks]
+    assert not torch.equal(each[0], each[1])
+    match = [(xi == x).flatten(-2).all(-1) for x in each]
+    assert bool((match[0] | match[1]).all())
+    assert bool((match[0] & ~match[1]).any()) and bool((match[1] & ~match[0]).any())
+
+
+def test_mixed_attack_rejects_bad_components_and_weights():
+    with pytest.raises(ValueError, match="non-empty list of Attacks"):
+        MixedAttack([])
+    with pytest.raises(ValueError, match="non-empty list of Attacks"):
+        MixedAttack([lambda obs, kappa, ctx: obs])
+    with pytest.raises(ValueError, match="'drag_off' is stateful"):
+        MixedAttack([UniformAttack(), DragOffAttack()])
+    for weights in ([1.0], [0.0, 0.0], [1.0, -1.0], [1.0, float("nan")]):
+        with pytest.raises(ValueError, match="weights must be 2 non-negative numbers"):
+            MixedAttack([UniformAttack(), UniformAttack()], weights=weights)
+    assert not MixedAttack([UniformAttack()]).needs_grad
+    assert MixedAttack([UniformAttack(), FirstOrderAttack()]).needs_grad
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2**16), weights=st.lists(st.floats(0.0, 5.0), min_size=3, max_size=3).filter(
+    lambda w: sum(w) > 0.01), prob=st.sampled_from([0.0, 0.5, 1.0]))
+def test_mixed_attack_box_masks_and_seed(seed, weights, prob):
+    """The mixture in the transform: |Xi - S| <= kappa, padded slots and absent rows untouched, and
+    the same seed gives the same Xi."""
+    critic, policy = RowMLP(3, 6, 1, scale=1000.0), RowMLP(3, 6, 3, scale=1000.0)
+
+    def spoof():
+        mix = MixedAttack([FirstOrderAttack(), make_attack("pgd", steps=2), PolicyKLAttack(policy, steps=2)],
+                          weights=weights)
+        return airspace_spoof_transform(critic, corruption_prob=prob, attack=mix, seed=seed)
+
+    td = spoof()._call(airspace_td(2, 4, 2, seed=seed))
+    clean, adv = td[("agents", "observation_clean")], td[("agents", "observation_adv")]
+    keep = td[IMASK][..., None] & td[MASK][..., None, None]
+    bound = torch.where(keep, airspace_kappa(), 0.0)
+    assert ((adv - clean).abs() <= bound + box_tolerance(clean, bound)).all()
+    assert torch.equal(adv[~keep.expand_as(adv)], clean[~keep.expand_as(adv)])
+    again = spoof()._call(airspace_td(2, 4, 2, seed=seed))
+    assert torch.equal(again[("agents", "observation_adv")], adv)

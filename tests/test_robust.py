@@ -186,6 +186,28 @@ def test_the_training_adversary_differentiates_the_chosen_critic(teacher, tmp_pa
         assert not torch.equal(teacher_xi, spy.batches[0][0].get(("agents", "observation_adv")))
 
 
+def test_the_mixed_adversary_gives_each_aircraft_one_entrys_xi(teacher, tmp_path):
+    """attack=mixed over the teacher's and the learner's first-order attacks: every active aircraft's
+    Xi is exactly one of the two (the learner's as it was when the env emitted the observation), and
+    both occur."""
+    spy = _CaptureBatches()
+    cfg = robust_cfg(tmp_path, "mixed", teacher, "curriculum=[1.0]", "max_iterations=3", "attack=mixed",
+                     "attack_mix=[first_order@teacher,first_order@policy_critic]")
+    train_robust(cfg, hooks=[spy])
+    frozen = load_teacher(cfg, make_env(cfg, 1)).critic
+    assert len(spy.batches) == 3
+    shares = []
+    for data, critic, _ in spy.batches:
+        data = data[:, 1:]  # the first step is the previous collection's last observation
+        adv = data.get(("agents", "observation_adv"))
+        match = [(adv == airspace_spoof_transform(c, kappa_dg=cfg.kappa_dg).adversarial_observation(data))
+                 .flatten(-2).all(-1) for c in (frozen, critic)]
+        active = data.get(("agents", "mask")).reshape(match[0].shape)
+        assert bool((match[0] | match[1])[active].all())
+        shares.append(float((match[0] & ~match[1])[active].float().mean()))
+    assert all(0.35 < share < 0.65 for share in shares), shares  # uniform over two entries
+
+
 def _kl_to(actor, data, obs):
     """Mean over active aircraft of ``KL(pi(.|S) || pi(.|obs))`` under ``actor`` (eq:inv_kl's KL)."""
     def log_probs(x):
@@ -235,6 +257,13 @@ def test_the_actor_adversary_maximises_the_learners_own_kl(tmp_path, target, hol
     (["attack_target=policy_actor"], r"^attack: must be policy_kl with attack_target=policy_actor"),
     (["attack_target=policy_critic", "collector.backend=ray"], r"^collector\.backend: must be local"),
     (["attack_target=policy_actor", "attack=policy_kl", "collector.backend=ray"], r"^collector\.backend: must be local"),
+    (["attack=mixed"], r"^attack_mix: an empty suite"),
+    (["attack=mixed", "attack_mix=[first_order@actor]"], r"^attack_mix: 'first_order@actor': attack first_order needs a target"),
+    (["attack=mixed", "attack_mix=[uniform,drag_off]"], r"^attack_mix: must be stateless attacks"),
+    (["attack=mixed", "attack_mix=[uniform]", "attack_target=policy_critic"], r"^attack_target: must be teacher with attack=mixed"),
+    (["attack_mix=[uniform]"], r"^attack_mix: must be empty unless attack=mixed"),
+    (["attack=mixed", "attack_mix=[uniform,pgd@policy_critic]", "collector.backend=ray"],
+     r"^collector\.backend: must be local with the attack_mix entry pgd@policy_critic"),
 ])
 def test_a_bad_adversary_is_a_config_error(teacher, tmp_path, extra, match):
     with pytest.raises(ConfigError, match=match):
@@ -243,13 +272,17 @@ def test_a_bad_adversary_is_a_config_error(teacher, tmp_path, extra, match):
 
 
 # ------------------------------------------------------------------------------------ resume
-@pytest.mark.parametrize("target", ["teacher", "policy_critic", "policy_actor"])
+ADVERSARIES = {"teacher": ["attack_target=teacher"], "policy_critic": ["attack_target=policy_critic"],
+               "policy_actor": ["attack_target=policy_actor", "attack=policy_kl"],
+               "mixed": ["attack=mixed", "attack_mix=[first_order@teacher,pgd@policy_critic,policy_kl@policy_actor]"]}
+
+
+@pytest.mark.parametrize("target", sorted(ADVERSARIES))
 def test_resume_of_a_robust_run_is_bit_identical(teacher, tmp_path, target):
     # budget 1000: R = 0.3 while < 500 transitions were spent (iterations 1-2, ~520), then 0.6, so the
     # curriculum (and the transform's corruption draws) change across the resume point; with
     # a learner target the adversary reads the trained critic or actor, restored from the checkpoint
-    args = ["curriculum=[0.3,0.6]", "total_agent_transitions=1000", "checkpoint_every=2", f"attack_target={target}",
-            *(["attack=policy_kl"] if target == "policy_actor" else [])]
+    args = ["curriculum=[0.3,0.6]", "total_agent_transitions=1000", "checkpoint_every=2", *ADVERSARIES[target]]
     full = run(robust_cfg(tmp_path, "full", teacher, *args, "max_iterations=4"))
     assert full["iteration"] == 4
     part = run(robust_cfg(tmp_path, "part", teacher, *args, "max_iterations=2"))

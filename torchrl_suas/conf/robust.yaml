@@ -54,5 +54,6 @@ curriculum:
 curriculum_mode: staged
 attack: first_order
 attack_target: teacher
+attack_mix: []
 kappa_dg: 60.0
 warm_start: false

@@ -1,4 +1,4 @@
-"""Whose network the phase-2 training adversary differentiates (``attack_target``).
+"""Whose network the phase-2 training adversary differentiates (``attack_target``, ``attack_mix``).
 
 - ``teacher`` (Algorithm 1, the paper): ``Xi = S - kappa * sign(grad_S V_teacher(S))`` with the
   frozen phase-1 critic throughout (``eq:nominal_teacher_adv_state``);
@@ -11,7 +11,11 @@
   ``KL(pi_theta(.|S) || pi_theta(.|Xi))`` over ``Omega(S)`` on the actor being trained, the suite's
   ``policy_kl@policy_actor`` (the MAD attack). ``eq:inv_kl`` then measures the KL at its own
   maximiser over the box, found at collection time: the state-adversarial regulariser of SA-PPO
-  (Zhang et al., 2020) in place of the paper's teacher direction.
+  (Zhang et al., 2020) in place of the paper's teacher direction;
+- ``attack=mixed`` (ours) with ``attack_mix``: a mixed-strategy adversary over several suite
+  entries, one drawn per agent and step (:class:`~torchrl_suas.transforms.MixedAttack`). A policy
+  trained against any one of the attacks above stays weak against another; the mixture over the
+  ``strongest`` suite trains against all of them at once.
 
 :class:`LearnerAdversaryHook` installs the live attack on the collector's transform before every
 collection; the teacher still supplies ``pi_theta_bar`` for the anchor term and, with
@@ -20,7 +24,11 @@ collection; the teacher still supplies ``pi_theta_bar`` for the anchor term and,
 
 from __future__ import annotations
 
+from typing import Sequence
+
 from torchrl_suas.evaluation.suite import AttackSpec
+from torchrl_suas.models import SUASActorCritic
+from torchrl_suas.training.builders import training_attack
 from torchrl_suas.training.loop import TrainContext, TrainHook
 
 __all__ = ["LearnerAdversaryHook"]
@@ -29,23 +37,27 @@ __all__ = ["LearnerAdversaryHook"]
 class LearnerAdversaryHook(TrainHook):
     """Points the transform's attack at the trained critic or actor of ``ctx.ac`` (by reference).
 
-    The attack is built by :meth:`AttackSpec.build <torchrl_suas.evaluation.AttackSpec.build>` on the
-    learner, as the evaluation suite builds its white-box entries, before every collection. It holds
-    the network itself, not a copy, so every collection differentiates the current weights. Input
-    gradients only: no parameter's ``.grad`` is touched
-    (:func:`~torchrl_suas.transforms.attacks.gradient.objective_and_grad`).
+    Before every collection the adversary is rebuilt by
+    :func:`~torchrl_suas.training.builders.training_attack` with the learner, so white-box entries
+    are built as the evaluation suite builds them. Each holds the network itself, not a copy, so
+    every collection differentiates the current weights. Input gradients only: no parameter's
+    ``.grad`` is touched (:func:`~torchrl_suas.transforms.attacks.gradient.objective_and_grad`).
 
     Args:
-        spec: a white-box entry, ``first_order@policy_critic``, ``pgd@policy_critic`` or
-            ``policy_kl@policy_actor`` (``AttackSpec(cfg.attack, cfg.attack_target)``).
+        specs: the adversary's entries (:meth:`RobustConfig.adversary
+            <torchrl_suas.training.RobustConfig.adversary>`), at least one white-box
+            (``first_order@policy_critic``, ``pgd@policy_critic`` or ``policy_kl@policy_actor``).
+        teacher: the frozen teacher, for the entries that target it.
     """
 
     name = "adversary"
 
-    def __init__(self, spec: AttackSpec):
-        if not spec.white_box:
-            raise ValueError(f"LearnerAdversaryHook: {spec.label} does not differentiate the learner")
-        self.spec = spec
+    def __init__(self, specs: Sequence[AttackSpec], teacher: SUASActorCritic):
+        self.specs = tuple(specs)
+        if not any(spec.white_box for spec in self.specs):
+            labels = ", ".join(spec.label for spec in self.specs)
+            raise ValueError(f"LearnerAdversaryHook: none of {labels} differentiates the learner")
+        self.teacher = teacher
 
     def on_iteration_start(self, ctx: TrainContext) -> None:
-        ctx.env.transform.attack = self.spec.build(model=ctx.ac)[1]
+        ctx.env.transform.attack = training_attack(self.specs, self.teacher, learner=ctx.ac)

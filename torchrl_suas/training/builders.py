@@ -8,7 +8,7 @@ GAE, the value normaliser, Adam and the collector. Episodes are seeded by :func:
 from __future__ import annotations
 
 import functools
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 import torch
@@ -21,7 +21,7 @@ from torchrl.objectives import ClipPPOLoss, ValueEstimators
 from torchrl.objectives.value import GAE
 
 from torchrl_suas.envs import AirspaceEnv
-from torchrl_suas.evaluation.suite import TARGETS, AttackSpec
+from torchrl_suas.evaluation.suite import AttackSpec
 from torchrl_suas.envs.keys import (
     ACTION_KEY,
     ADVANTAGE_KEY,
@@ -38,7 +38,8 @@ from torchrl_suas.losses import RobustClipPPOLoss
 from torchrl_suas.models import SUASActorCritic, make_actor_critic
 from torchrl_suas.models.loading import load_actor_critic
 from torchrl_suas.training.config import RobustConfig, TrainConfig
-from torchrl_suas.transforms import airspace_spoof_transform
+from torchrl_suas.transforms import MixedAttack, airspace_spoof_transform
+from torchrl_suas.transforms.attacks import Attack
 
 __all__ = [
     "EnvFactory",
@@ -53,6 +54,7 @@ __all__ = [
     "episode_seed",
     "start_episode",
     "load_teacher",
+    "training_attack",
     "make_robust_env",
     "make_robust_loss",
 ]
@@ -164,15 +166,33 @@ def load_teacher(cfg: RobustConfig, env: EnvBase) -> SUASActorCritic:
     return load_actor_critic(cfg.teacher_path(), env, device=cfg.device)
 
 
+def training_attack(specs: Sequence[AttackSpec], teacher: SUASActorCritic, learner: SUASActorCritic | None = None
+                    ) -> Attack:
+    """The phase-2 adversary: the attack of the one entry of ``specs``, or a
+    :class:`~torchrl_suas.transforms.MixedAttack` of all of them (``attack=mixed``).
+
+    Each entry is built by :meth:`AttackSpec.build <torchrl_suas.evaluation.AttackSpec.build>`, as the
+    evaluation suite builds it: ``teacher`` entries on the frozen teacher, white-box entries on
+    ``learner`` (:mod:`~torchrl_suas.training.adversary`). Without a ``learner`` (the env's first
+    reset, before any collection) a white-box entry stands in on the teacher's network.
+    """
+    def build(spec: AttackSpec) -> Attack:
+        if spec.white_box and learner is None:
+            spec = AttackSpec(spec.name, "teacher")
+        return spec.build(model=learner, teacher=teacher)[1]
+
+    attacks = [build(spec) for spec in specs]
+    return attacks[0] if len(attacks) == 1 else MixedAttack(attacks)
+
+
 def make_robust_env(cfg: RobustConfig, num_envs: int | None = None, seed: int | None = None):
-    """``AirspaceEnv`` + ``GPSSpoofTransform`` whose gradient comes from the frozen teacher critic (the
-    teacher's actor for ``attack=policy_kl``; a learner target replaces it before the first collection,
-    :mod:`~torchrl_suas.training.adversary`)."""
+    """``AirspaceEnv`` + ``GPSSpoofTransform`` driven by the frozen teacher (critic, or actor for
+    ``attack=policy_kl``) with the adversary of :func:`training_attack`."""
     base = make_env(cfg, num_envs, seed)
     teacher = load_teacher(cfg, base)
-    attack = AttackSpec(cfg.attack, "teacher" if cfg.attack in TARGETS else None).build(teacher=teacher)[1]
     spoof = airspace_spoof_transform(teacher.critic, kappa_dg=cfg.kappa_dg, corruption_prob=0.0,
-                                     attack=attack, seed=cfg.seed if seed is None else seed)
+                                     attack=training_attack(cfg.adversary(), teacher),
+                                     seed=cfg.seed if seed is None else seed)
     return TransformedEnv(base, spoof)
 
 

@@ -11,19 +11,22 @@ import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from torchrl_suas.evaluation.suite import TARGETS
+from torchrl_suas.evaluation.suite import TARGETS, AttackSpec, parse_suite
 from torchrl_suas.models import SUASActorCriticConfig
 from torchrl_suas.runs.config import ConfigError, RecipeConfig, check, check_backend, check_loadable, checkpoint_path
 from torchrl_suas.training.schedules import SCHEDULES
 from torchrl_suas.transforms.attacks import ATTACKS
 
-__all__ = ["TrainConfig", "RobustConfig", "CollectorConfig", "PAPER_CURRICULUM", "CURRICULUM_MODES", "ATTACK_TARGETS"]
+__all__ = ["TrainConfig", "RobustConfig", "CollectorConfig", "PAPER_CURRICULUM", "CURRICULUM_MODES", "ATTACK_TARGETS",
+           "MIXED"]
 
 #: The R values of the paper's phase-2 curriculum (Algorithm 1, line 7).
 PAPER_CURRICULUM = (0.0, 0.05, 0.15, 0.25, 0.35, 0.5)
 CURRICULUM_MODES = ("staged", "sampled")
 #: Whose network the phase-2 adversary differentiates (:mod:`torchrl_suas.training.adversary`).
 ATTACK_TARGETS = ("teacher", "policy_critic", "policy_actor")
+#: ``attack`` of a mixed-strategy adversary over the entries of ``attack_mix``.
+MIXED = "mixed"
 
 
 @dataclass
@@ -191,6 +194,10 @@ class RobustConfig(TrainConfig):
     attack_target: whose network ``attack`` differentiates: ``teacher`` (paper, frozen; ``policy_kl`` reads
         its actor), ``policy_critic`` (*ours*: the critic being trained; first_order or pgd) or
         ``policy_actor`` (*ours*: the actor being trained; policy_kl), :mod:`torchrl_suas.training.adversary`.
+    attack_mix: with ``attack=mixed`` (*ours*), the evaluation-suite entries (``name@target``) of a
+        mixed-strategy adversary: each agent's Xi comes from one entry drawn uniformly per agent and
+        step (:class:`~torchrl_suas.transforms.MixedAttack`), e.g. the ``strongest`` suite's
+        ``[first_order@teacher,first_order@policy_critic,pgd@policy_critic,policy_kl@policy_actor]``.
     warm_start: initialise (theta, phi) from the teacher instead of fresh weights.
     """
 
@@ -202,6 +209,7 @@ class RobustConfig(TrainConfig):
     curriculum_mode: str = "staged"
     attack: str = "first_order"
     attack_target: str = "teacher"
+    attack_mix: list = field(default_factory=list)
     kappa_dg: float = 60.0
     warm_start: bool = False
 
@@ -222,17 +230,40 @@ class RobustConfig(TrainConfig):
         check(self.curriculum_mode in CURRICULUM_MODES, "curriculum_mode", "staged or sampled",
               self.curriculum_mode)
         check(self.kappa_dg >= 0, "kappa_dg", ">= 0 m", self.kappa_dg)
-        check(self.attack in ATTACKS, "attack", f"one of {sorted(ATTACKS)}", self.attack)
+        check(self.attack in ATTACKS or self.attack == MIXED, "attack", f"one of {sorted([*ATTACKS, MIXED])}",
+              self.attack)
         check(self.attack_target in ATTACK_TARGETS, "attack_target", " or ".join(ATTACK_TARGETS), self.attack_target)
-        if self.attack_target != "teacher":
-            fits = [name for name, targets in TARGETS.items() if self.attack_target in targets]
-            check(self.attack in fits, "attack", f"{' or '.join(fits)} with attack_target={self.attack_target}",
-                  self.attack)
+        if self.attack == MIXED:
+            check(self.attack_target == "teacher", "attack_target",
+                  "teacher with attack=mixed (each attack_mix entry names its own target)", self.attack_target)
+            try:
+                specs = parse_suite(list(self.attack_mix))
+            except ValueError as err:
+                raise ConfigError(f"attack_mix: {err} (a list of suite entries, e.g. [first_order@teacher,"
+                                  "policy_kl@policy_actor])") from None
+            stateful = [s.label for s in specs if ATTACKS[s.name].stateful]
+            check(not stateful, "attack_mix", "stateless attacks (a per-step draw breaks a persistent one)",
+                  stateful)
+            learner = [f"the attack_mix entry {s.label}" for s in specs if s.white_box]
+        else:
+            check(not self.attack_mix, "attack_mix", "empty unless attack=mixed", self.attack_mix)
+            if self.attack_target != "teacher":
+                fits = [name for name, targets in TARGETS.items() if self.attack_target in targets]
+                check(self.attack in fits, "attack", f"{' or '.join(fits)} with attack_target={self.attack_target}",
+                      self.attack)
+            learner = [f"attack_target={self.attack_target}"] if self.attack_target != "teacher" else []
+        if learner:
             check(self.collector.backend == "local", "collector.backend",
-                  f"local with attack_target={self.attack_target} (the attack reads the learner's network)",
-                  self.collector.backend)
+                  f"local with {learner[0]} (the attack reads the learner's network)", self.collector.backend)
         check(self.collector_workers == 1, "collector_workers",
               "1 (the curriculum sets corruption_prob on the collector's env in this process)", self.collector_workers)
+
+    def adversary(self) -> list[AttackSpec]:
+        """The training adversary as suite entries: those of ``attack_mix`` (``attack=mixed``), else
+        the one entry ``(attack, attack_target)`` (no target for an attack that differentiates nothing)."""
+        if self.attack == MIXED:
+            return parse_suite(list(self.attack_mix))
+        return [AttackSpec(self.attack, self.attack_target if self.attack in TARGETS else None)]
 
     def teacher_path(self) -> Path:
         """The teacher's checkpoint: a file, a run folder's latest checkpoint, or a shipped policy."""

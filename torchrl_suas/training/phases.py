@@ -16,7 +16,6 @@ from __future__ import annotations
 import functools
 from typing import Sequence
 
-from torchrl_suas.evaluation.suite import AttackSpec
 from torchrl_suas.training.adversary import LearnerAdversaryHook
 from torchrl_suas.training.builders import load_teacher, make_env, make_loss, make_robust_env, make_robust_loss
 from torchrl_suas.training.config import RobustConfig, TrainConfig
@@ -35,16 +34,17 @@ def train_nominal(cfg: TrainConfig, hooks: Sequence[TrainHook] = ()) -> dict:
 def train_robust(cfg: RobustConfig, hooks: Sequence[TrainHook] = ()) -> dict:
     """Phase 2 (Algorithm 1): robust PPO under R-contamination; returns
     :func:`~torchrl_suas.training.loop.train`'s summary. ``(theta, phi)`` start fresh, or from the
-    teacher with ``warm_start``; ``attack_target=policy_critic`` / ``policy_actor`` attacks the critic /
-    actor being trained (:mod:`~torchrl_suas.training.adversary`); ``hooks`` run after the curriculum (and adversary) hook."""
+    teacher with ``warm_start``; ``attack_target=policy_critic`` / ``policy_actor`` (or a white-box
+    ``attack_mix`` entry) attacks the critic / actor being trained
+    (:mod:`~torchrl_suas.training.adversary`); ``hooks`` run after the curriculum (and adversary) hook."""
     teacher = load_teacher(cfg, make_env(cfg, 1))
 
     def init_model(ac):
         if cfg.warm_start:
             ac.operator.load_state_dict(teacher.operator.state_dict())
 
-    spec = AttackSpec(cfg.attack, cfg.attack_target)
-    adversary = [LearnerAdversaryHook(spec)] if spec.white_box else []
+    specs = cfg.adversary()
+    adversary = [LearnerAdversaryHook(specs, teacher)] if any(spec.white_box for spec in specs) else []
     return train(cfg, recipe="robust", env_factory=make_robust_env,
                  loss_factory=functools.partial(make_robust_loss, teacher_policy=teacher.policy),
                  hooks=[CurriculumHook(), *adversary, *hooks], init_model=init_model)

@@ -17,6 +17,9 @@ name                      attack
 ``shared_source``         one spoofer shifting every aircraft within its radius (correlated)
 ========================  ==================================================================
 
+:class:`MixedAttack` mixes attacks: each agent's ``Xi`` comes from a component drawn per agent and step.
+It is built from its components, so it is not in the registry.
+
 Whom the attacker differentiates: :class:`FirstOrderAttack` and :class:`PGDAttack` use the transform's
 frozen teacher critic by default (the paper's setting) or any ``critic=`` given to them (e.g. the
 evaluated policy's own critic, white-box); :class:`PolicyKLAttack` differentiates the ``policy=`` it is
@@ -40,6 +43,7 @@ from torchrl_suas.transforms.attacks.base import (
     uniform_in_box,
 )
 from torchrl_suas.transforms.attacks.gradient import FirstOrderAttack, PGDAttack, PolicyKLAttack
+from torchrl_suas.transforms.attacks.mixture import MixedAttack
 from torchrl_suas.transforms.attacks.noise import GaussianAttack, UniformAttack
 from torchrl_suas.transforms.attacks.persistent import DragOffAttack, SharedSourceAttack
 
@@ -53,6 +57,7 @@ __all__ = [
     "GaussianAttack",
     "DragOffAttack",
     "SharedSourceAttack",
+    "MixedAttack",
     "ATTACKS",
     "make_attack",
     "register_attack",
