@@ -190,7 +190,8 @@ class RobustConfig(TrainConfig):
     lambda_inv, lambda_anchor: weights of ``eq:full_actor_loss`` (paper: 0.01 each).
     inv_grad_through_clean: see :class:`~torchrl_suas.losses.RobustClipPPOLoss` (default true).
     curriculum: the R values (paper: 0, 0.05, 0.15, 0.25, 0.35, 0.5); curriculum_mode staged|sampled.
-    attack: the training adversary (paper: first_order); kappa_dg: kappa of d_g in metres (ours: 60).
+    attack: the training adversary (paper: first_order; ``mixed``: see attack_mix); kappa_dg: kappa of d_g in
+        metres (ours: 60).
     attack_target: whose network ``attack`` differentiates: ``teacher`` (paper, frozen; ``policy_kl`` reads
         its actor), ``policy_critic`` (*ours*: the critic being trained; first_order or pgd) or
         ``policy_actor`` (*ours*: the actor being trained; policy_kl), :mod:`torchrl_suas.training.adversary`.
