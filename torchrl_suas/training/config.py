@@ -15,7 +15,7 @@ from torchrl_suas.evaluation.suite import TARGETS, AttackSpec, parse_suite
 from torchrl_suas.models import SUASActorCriticConfig
 from torchrl_suas.runs.config import ConfigError, RecipeConfig, check, check_backend, check_loadable, checkpoint_path
 from torchrl_suas.training.schedules import SCHEDULES
-from torchrl_suas.transforms.attacks import ATTACKS
+from torchrl_suas.transforms.attacks import ATTACKS, MixedAttack
 
 __all__ = ["TrainConfig", "RobustConfig", "CollectorConfig", "PAPER_CURRICULUM", "CURRICULUM_MODES", "ATTACK_TARGETS",
            "MIXED"]
@@ -26,7 +26,7 @@ CURRICULUM_MODES = ("staged", "sampled")
 #: Whose network the phase-2 adversary differentiates (:mod:`torchrl_suas.training.adversary`).
 ATTACK_TARGETS = ("teacher", "policy_critic", "policy_actor")
 #: ``attack`` of a mixed-strategy adversary over the entries of ``attack_mix``.
-MIXED = "mixed"
+MIXED = MixedAttack.name
 
 
 @dataclass
@@ -238,7 +238,7 @@ class RobustConfig(TrainConfig):
             check(self.attack_target == "teacher", "attack_target",
                   "teacher with attack=mixed (each attack_mix entry names its own target)", self.attack_target)
             try:
-                specs = parse_suite(list(self.attack_mix))
+                specs = self.adversary()
             except ValueError as err:
                 raise ConfigError(f"attack_mix: {err} (a list of suite entries, e.g. [first_order@teacher,"
                                   "policy_kl@policy_actor])") from None
