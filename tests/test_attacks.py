@@ -482,10 +482,23 @@ class _Shift(UniformAttack):
         return obs + self.c * kappa
 
 
-def test_mixed_attack_draws_a_component_per_agent_by_inverse_cdf():
+class _Record(_Shift):
+    """:class:`_Shift` that records the agent batch and the tensordict it was called with."""
+
+    def __init__(self, c: float):
+        super().__init__(c)
+        self.calls = []
+
+    def forward(self, obs, kappa, ctx):
+        self.calls.append((ctx.agent_shape(obs), ctx.tensordict))
+        return super().forward(obs, kappa, ctx)
+
+
+@pytest.mark.parametrize("compact", [False, True])
+def test_mixed_attack_draws_a_component_per_agent_by_inverse_cdf(compact):
     """weights [1, 3] -> probabilities [0.25, 0.75]: an agent whose uniform draw u is < 0.25 gets the
     first component's Xi, the others the second's; the draw is the generator's next [*agent_shape]."""
-    mix = MixedAttack([_Shift(1.0), _Shift(-1.0)], weights=[1, 3])
+    mix = MixedAttack([_Shift(1.0), _Shift(-1.0)], weights=[1, 3], compact=compact)
     assert mix.probabilities.tolist() == [0.25, 0.75]
     obs, kappa = torch.zeros(4, 50, 6), torch.full((6,), 2.0)
     xi = mix(obs, kappa, AttackContext(generator=torch.Generator().manual_seed(3)))
@@ -497,7 +510,8 @@ def test_mixed_attack_draws_a_component_per_agent_by_inverse_cdf():
     assert torch.equal(MixedAttack([_Shift(0.5)])(obs, kappa, AttackContext()), obs + 1.0)  # one component
 
 
-def test_mixed_attack_gives_each_agent_its_components_xi():
+@pytest.mark.parametrize("compact", [False, True])
+def test_mixed_attack_gives_each_agent_its_components_xi(compact):
     """A mixture of the first-order attack on two critics: every agent's Xi is exactly that of one of
     them (the chosen one), and both are chosen."""
     critics = [RowMLP(3, 6, 1, scale=1000.0) for _ in range(2)]
@@ -505,12 +519,42 @@ def test_mixed_attack_gives_each_agent_its_components_xi():
     obs = airspace_td(3, 8, 2, seed=1)[OBS]
     kappa = airspace_kappa()
     ctx = AttackContext(generator=torch.Generator().manual_seed(0), event_dims=2)
-    xi = MixedAttack(attacks)(obs, kappa, ctx)
+    xi = MixedAttack(attacks, compact=compact)(obs, kappa, ctx)
     each = [a(obs, kappa, AttackContext(event_dims=2)) for a in attacks]
     assert not torch.equal(each[0], each[1])
     match = [(xi == x).flatten(-2).all(-1) for x in each]
     assert bool((match[0] | match[1]).all())
     assert bool((match[0] & ~match[1]).any()) and bool((match[1] & ~match[0]).any())
+
+
+def test_a_compact_mixture_runs_each_component_on_the_agents_that_drew_it():
+    """compact=True: each component sees only its agents, gathered into one [K] batch with the
+    observation group's entries (the intruder mask of exactly those agents), and the mixture's Xi
+    is the same as with compact=False. When the observation group is not batched over the agents
+    (a root observation [B, N, R, F] in a [B] tensordict), every component sees the whole batch."""
+    td = airspace_td(3, 8, 2, seed=4)
+    obs, kappa = td[OBS], airspace_kappa()
+    mask = td[MASK]
+
+    def call(compact, tensordict=td, obs_key=OBS):
+        parts = [_Record(1.0), _Record(-1.0), _Record(0.5)]
+        ctx = AttackContext(generator=torch.Generator().manual_seed(5), event_dims=2, tensordict=tensordict,
+                            obs_key=obs_key, agent_mask=mask)
+        return MixedAttack(parts, compact=compact)(obs, kappa, ctx), parts
+
+    full, parts = call(False)
+    assert all(p.calls == [(torch.Size([3, 8]), td)] for p in parts)
+    xi, parts = call(True)
+    assert torch.equal(xi, full)
+    pick = MixedAttack(parts).choice(obs, AttackContext(generator=torch.Generator().manual_seed(5), event_dims=2))
+    for k, part in enumerate(parts):
+        ((shape, sub),) = part.calls
+        chosen = pick == k
+        assert shape == (int(chosen.sum()),) and sub.batch_size == shape
+        assert torch.equal(sub[IMASK], td[IMASK][chosen]) and torch.equal(sub[OBS], obs[chosen])
+    root = TensorDict({"observation": obs}, batch_size=[3])
+    xi, parts = call(True, tensordict=root, obs_key="observation")
+    assert torch.equal(xi, full) and all(p.calls == [(torch.Size([3, 8]), root)] for p in parts)
 
 
 def test_mixed_attack_rejects_bad_components_and_weights():
@@ -529,15 +573,15 @@ def test_mixed_attack_rejects_bad_components_and_weights():
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 2**16), weights=st.lists(st.floats(0.0, 5.0), min_size=3, max_size=3).filter(
-    lambda w: sum(w) > 0.01), prob=st.sampled_from([0.0, 0.5, 1.0]))
-def test_mixed_attack_box_masks_and_seed(seed, weights, prob):
+    lambda w: sum(w) > 0.01), prob=st.sampled_from([0.0, 0.5, 1.0]), compact=st.booleans())
+def test_mixed_attack_box_masks_and_seed(seed, weights, prob, compact):
     """The mixture in the transform: |Xi - S| <= kappa, padded slots and absent rows untouched, and
-    the same seed gives the same Xi."""
+    the same seed gives the same Xi, with or without compacting."""
     critic, policy = RowMLP(3, 6, 1, scale=1000.0), RowMLP(3, 6, 3, scale=1000.0)
 
     def spoof():
         mix = MixedAttack([FirstOrderAttack(), make_attack("pgd", steps=2), PolicyKLAttack(policy, steps=2)],
-                          weights=weights)
+                          weights=weights, compact=compact)
         return airspace_spoof_transform(critic, corruption_prob=prob, attack=mix, seed=seed)
 
     td = spoof()._call(airspace_td(2, 4, 2, seed=seed))

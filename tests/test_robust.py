@@ -186,13 +186,14 @@ def test_the_training_adversary_differentiates_the_chosen_critic(teacher, tmp_pa
         assert not torch.equal(teacher_xi, spy.batches[0][0].get(("agents", "observation_adv")))
 
 
-def test_the_mixed_adversary_gives_each_aircraft_one_entrys_xi(teacher, tmp_path):
+@pytest.mark.parametrize("compact", [False, True])
+def test_the_mixed_adversary_gives_each_aircraft_one_entrys_xi(teacher, tmp_path, compact):
     """attack=mixed over the teacher's and the learner's first-order attacks: every active aircraft's
     Xi is exactly one of the two (the learner's as it was when the env emitted the observation), and
-    both occur."""
+    both occur; also when each entry runs only on the aircraft that drew it."""
     spy = _CaptureBatches()
     cfg = robust_cfg(tmp_path, "mixed", teacher, "curriculum=[1.0]", "max_iterations=3", "attack=mixed",
-                     "attack_mix=[first_order@teacher,first_order@policy_critic]")
+                     "attack_mix=[first_order@teacher,first_order@policy_critic]", f"attack_mix_compact={compact}")
     train_robust(cfg, hooks=[spy])
     frozen = load_teacher(cfg, make_env(cfg, 1)).critic
     assert len(spy.batches) == 3
@@ -262,6 +263,7 @@ def test_the_actor_adversary_maximises_the_learners_own_kl(tmp_path, target, hol
     (["attack=mixed", "attack_mix=[uniform,drag_off]"], r"^attack_mix: must be stateless attacks"),
     (["attack=mixed", "attack_mix=[uniform]", "attack_target=policy_critic"], r"^attack_target: must be teacher with attack=mixed"),
     (["attack_mix=[uniform]"], r"^attack_mix: must be empty unless attack=mixed"),
+    (["attack_mix_compact=true"], r"^attack_mix_compact: must be false unless attack=mixed"),
     (["attack=mixed", "attack_mix=[uniform,pgd@policy_critic]", "collector.backend=ray"],
      r"^collector\.backend: must be local with the attack_mix entry pgd@policy_critic"),
 ])
@@ -274,7 +276,9 @@ def test_a_bad_adversary_is_a_config_error(teacher, tmp_path, extra, match):
 # ------------------------------------------------------------------------------------ resume
 ADVERSARIES = {"teacher": ["attack_target=teacher"], "policy_critic": ["attack_target=policy_critic"],
                "policy_actor": ["attack_target=policy_actor", "attack=policy_kl"],
-               "mixed": ["attack=mixed", "attack_mix=[first_order@teacher,pgd@policy_critic,policy_kl@policy_actor]"]}
+               "mixed": ["attack=mixed", "attack_mix=[first_order@teacher,pgd@policy_critic,policy_kl@policy_actor]"],
+               "mixed_compact": ["attack=mixed", "attack_mix=[first_order@teacher,pgd@policy_critic,policy_kl@policy_actor]",
+                                 "attack_mix_compact=true"]}
 
 
 @pytest.mark.parametrize("target", sorted(ADVERSARIES))

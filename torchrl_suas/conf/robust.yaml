@@ -55,5 +55,6 @@ curriculum_mode: staged
 attack: first_order
 attack_target: teacher
 attack_mix: []
+attack_mix_compact: false
 kappa_dg: 60.0
 warm_start: false

@@ -48,16 +48,17 @@ class LearnerAdversaryHook(TrainHook):
             <torchrl_suas.training.RobustConfig.adversary>`), at least one white-box
             (``first_order@policy_critic``, ``pgd@policy_critic`` or ``policy_kl@policy_actor``).
         teacher: the frozen teacher, for the entries that target it.
+        compact: :func:`~torchrl_suas.training.builders.training_attack`'s ``compact``.
     """
 
     name = "adversary"
 
-    def __init__(self, specs: Sequence[AttackSpec], teacher: SUASActorCritic):
+    def __init__(self, specs: Sequence[AttackSpec], teacher: SUASActorCritic, *, compact: bool = False):
         self.specs = tuple(specs)
         if not any(spec.white_box for spec in self.specs):
             labels = ", ".join(spec.label for spec in self.specs)
             raise ValueError(f"LearnerAdversaryHook: none of {labels} differentiates the learner")
-        self.teacher = teacher
+        self.teacher, self.compact = teacher, bool(compact)
 
     def on_iteration_start(self, ctx: TrainContext) -> None:
-        ctx.env.transform.attack = training_attack(self.specs, self.teacher, learner=ctx.ac)
+        ctx.env.transform.attack = training_attack(self.specs, self.teacher, learner=ctx.ac, compact=self.compact)

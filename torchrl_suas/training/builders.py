@@ -166,10 +166,11 @@ def load_teacher(cfg: RobustConfig, env: EnvBase) -> SUASActorCritic:
     return load_actor_critic(cfg.teacher_path(), env, device=cfg.device)
 
 
-def training_attack(specs: Sequence[AttackSpec], teacher: SUASActorCritic, learner: SUASActorCritic | None = None
-                    ) -> Attack:
+def training_attack(specs: Sequence[AttackSpec], teacher: SUASActorCritic, learner: SUASActorCritic | None = None,
+                    *, compact: bool = False) -> Attack:
     """The phase-2 adversary: the attack of the one entry of ``specs``, or a
-    :class:`~torchrl_suas.transforms.MixedAttack` of all of them (``attack=mixed``).
+    :class:`~torchrl_suas.transforms.MixedAttack` of all of them (``attack=mixed``; ``compact`` is
+    its ``compact``, the config's ``attack_mix_compact``).
 
     Each entry is built by :meth:`AttackSpec.build <torchrl_suas.evaluation.AttackSpec.build>`, as the
     evaluation suite builds it: ``teacher`` entries on the frozen teacher, white-box entries on
@@ -182,7 +183,7 @@ def training_attack(specs: Sequence[AttackSpec], teacher: SUASActorCritic, learn
         return spec.build(model=learner, teacher=teacher)[1]
 
     attacks = [build(spec) for spec in specs]
-    return attacks[0] if len(attacks) == 1 else MixedAttack(attacks)
+    return attacks[0] if len(attacks) == 1 else MixedAttack(attacks, compact=compact)
 
 
 def make_robust_env(cfg: RobustConfig, num_envs: int | None = None, seed: int | None = None):
@@ -190,8 +191,8 @@ def make_robust_env(cfg: RobustConfig, num_envs: int | None = None, seed: int | 
     ``attack=policy_kl``) with the adversary of :func:`training_attack`."""
     base = make_env(cfg, num_envs, seed)
     teacher = load_teacher(cfg, base)
-    spoof = airspace_spoof_transform(teacher.critic, kappa_dg=cfg.kappa_dg, corruption_prob=0.0,
-                                     attack=training_attack(cfg.adversary(), teacher),
+    attack = training_attack(cfg.adversary(), teacher, compact=cfg.attack_mix_compact)
+    spoof = airspace_spoof_transform(teacher.critic, kappa_dg=cfg.kappa_dg, corruption_prob=0.0, attack=attack,
                                      seed=cfg.seed if seed is None else seed)
     return TransformedEnv(base, spoof)
 

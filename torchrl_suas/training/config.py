@@ -199,6 +199,10 @@ class RobustConfig(TrainConfig):
         mixed-strategy adversary: each agent's Xi comes from one entry drawn uniformly per agent and
         step (:class:`~torchrl_suas.transforms.MixedAttack`), e.g. the ``strongest`` suite's
         ``[first_order@teacher,first_order@policy_critic,pgd@policy_critic,policy_kl@policy_actor]``.
+    attack_mix_compact: with ``attack=mixed``, run each entry only on the aircraft that drew it
+        (*ours*; the same distribution of Xi at about the mean of the entries' costs instead of their
+        sum, but other random draws). Default false: the mixed-adversary runs shipped before this key
+        existed reproduce bit for bit.
     warm_start: initialise (theta, phi) from the teacher instead of fresh weights.
     """
 
@@ -211,6 +215,7 @@ class RobustConfig(TrainConfig):
     attack: str = "first_order"
     attack_target: str = "teacher"
     attack_mix: list = field(default_factory=list)
+    attack_mix_compact: bool = False
     kappa_dg: float = 60.0
     warm_start: bool = False
 
@@ -248,6 +253,8 @@ class RobustConfig(TrainConfig):
             learner = [f"the attack_mix entry {s.label}" for s in specs if s.white_box]
         else:
             check(not self.attack_mix, "attack_mix", "empty unless attack=mixed", self.attack_mix)
+            check(not self.attack_mix_compact, "attack_mix_compact", "false unless attack=mixed",
+                  self.attack_mix_compact)
             if self.attack_target != "teacher":
                 fits = [name for name, targets in TARGETS.items() if self.attack_target in targets]
                 check(self.attack in fits, "attack", f"{' or '.join(fits)} with attack_target={self.attack_target}",

@@ -44,7 +44,8 @@ def train_robust(cfg: RobustConfig, hooks: Sequence[TrainHook] = ()) -> dict:
             ac.operator.load_state_dict(teacher.operator.state_dict())
 
     specs = cfg.adversary()
-    adversary = [LearnerAdversaryHook(specs, teacher)] if any(spec.white_box for spec in specs) else []
+    adversary = ([LearnerAdversaryHook(specs, teacher, compact=cfg.attack_mix_compact)]
+                 if any(spec.white_box for spec in specs) else [])
     return train(cfg, recipe="robust", env_factory=make_robust_env,
                  loss_factory=functools.partial(make_robust_loss, teacher_policy=teacher.policy),
                  hooks=[CurriculumHook(), *adversary, *hooks], init_model=init_model)

@@ -21,14 +21,21 @@ import copy
 from typing import Sequence
 
 import torch
-from tensordict import TensorDict, TensorDictBase
+from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 from tensordict.utils import NestedKey, unravel_key
 from torch import nn
 from torchrl.data import Bounded, Categorical, Composite, TensorSpec
 from torchrl.envs.transforms import Transform
 
-from torchrl_suas.transforms.attacks.base import Attack, AttackContext, _event_view, make_attack, project
+from torchrl_suas.transforms.attacks.base import (
+    Attack,
+    AttackContext,
+    _event_view,
+    gather_agents,
+    make_attack,
+    project,
+)
 from torchrl_suas.transforms.attacks.gradient import check_grad_available, default_value_key, freeze
 from torchrl_suas.transforms.kappa import as_kappa, check_kappa_event
 from torchrl_suas.transforms.keys import OBS_KEY, derived_keys, group_of
@@ -361,7 +368,8 @@ class GPSSpoofTransform(Transform):
         """``Xi`` for every active agent of stored data, e.g. a whole collected batch at loss time.
 
         Computed from the clean key when present (else the observation key) in one batched call;
-        nothing is drawn and ``tensordict`` is not modified. Stateless attacks only. With
+        no corruption is drawn (an attack's own draws, e.g. PGD's random start, come from the
+        transform's generator) and ``tensordict`` is not modified. Stateless attacks only. With
         ``adv_for_all=False`` in the env, this is the cheap way to get ``Xi`` for the robust loss.
         """
         if self.attack.stateful:
@@ -373,26 +381,19 @@ class GPSSpoofTransform(Transform):
 
     def _attack(self, td, obs, kappa, ctx: AttackContext, need: torch.Tensor) -> torch.Tensor:
         """``Xi`` (projected, detached) where ``need``, ``S`` elsewhere; compacted when possible."""
-        group = group_of(self.observation_key)
-        node = td.get(group) if group else td
         everyone = bool(need.all())
-        compactable = (self.compact and self.attack.needs_grad and not self.attack.stateful
-                       and need.ndim >= 1 and node.batch_size == need.shape)
-        if everyone or not compactable:
+        sub = None
+        if not everyone and self.compact and self.attack.needs_grad and not self.attack.stateful and need.ndim >= 1:
+            group = group_of(self.observation_key)
+            local = (lambda key: key[-1]) if group else (lambda key: key)
+            sub = gather_agents(ctx, need, exclude=(local(self.clean_key), local(self.adv_key)))
+        if sub is None:
             xi = project(self.attack(obs, kappa, ctx), obs, kappa).detach()
             return xi if everyone else torch.where(_event_view(need, ctx.event_dims), xi, obs)
         xi = obs.detach().clone()
-        if not bool(need.any()):
-            return xi
-        sub = node.exclude(self.clean_key[-1] if group else self.clean_key,
-                           self.adv_key[-1] if group else self.adv_key)[need]
-        if group:
-            sub = TensorDict({group: sub}, batch_size=sub.batch_size, device=sub.device)
-        obs_c, kappa_c = obs[need], kappa[need]
-        ctx_c = AttackContext(generator=ctx.generator, event_dims=ctx.event_dims, env_dims=0,
-                              critic=ctx.critic, value_key=ctx.value_key, tensordict=sub,
-                              obs_key=self.observation_key, kappa_event=ctx.kappa_event)
-        xi[need] = project(self.attack(obs_c, kappa_c, ctx_c), obs_c, kappa_c).detach()
+        if bool(need.any()):
+            obs_c, kappa_c = obs[need], kappa[need]
+            xi[need] = project(self.attack(obs_c, kappa_c, sub), obs_c, kappa_c).detach()
         return xi
 
     def _release_done(self, td: TensorDictBase) -> None:

@@ -18,7 +18,9 @@ name                      attack
 ========================  ==================================================================
 
 :class:`MixedAttack` mixes attacks: each agent's ``Xi`` comes from a component drawn per agent and step.
-It is built from its components, so it is not in the registry.
+It is built from its components, so it is not in the registry. :func:`gather_agents` gives the
+context of a subset of the agents, so that an attack runs on those agents only (the mixture and
+the transform compact this way).
 
 Whom the attacker differentiates: :class:`FirstOrderAttack` and :class:`PGDAttack` use the transform's
 frozen teacher critic by default (the paper's setting) or any ``critic=`` given to them (e.g. the
@@ -37,6 +39,7 @@ from torchrl_suas.transforms.attacks.base import (
     Attack,
     AttackContext,
     first_order_xi,
+    gather_agents,
     make_attack,
     project,
     register_attack,
@@ -64,6 +67,7 @@ __all__ = [
     "project",
     "first_order_xi",
     "uniform_in_box",
+    "gather_agents",
 ]
 
 # the built-in attacks, in the registry under their names (on import of torchrl_suas.transforms)

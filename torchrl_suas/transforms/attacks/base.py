@@ -2,7 +2,8 @@
 
 - box maths: :func:`project` onto ``Omega(S)``, :func:`first_order_xi` (Theorem 1),
   :func:`uniform_in_box`, and the random draws every attack takes from the transform's generator;
-- :class:`AttackContext`: what an attack may read besides ``S`` and ``kappa``;
+- :class:`AttackContext`: what an attack may read besides ``S`` and ``kappa``, and
+  :func:`gather_agents`, the context of a subset of the agents;
 - :class:`Attack`: the base class and its three hooks;
 - :data:`ATTACKS`, :func:`register_attack`, :func:`make_attack`: the registry. The built-in attacks
   are added to it by :mod:`torchrl_suas.transforms.attacks` on import.
@@ -13,20 +14,21 @@ This module imports nothing from the other attack modules.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, ClassVar
+from typing import Callable, ClassVar, Sequence
 
 import torch
-from tensordict import TensorDictBase
+from tensordict import TensorDict, TensorDictBase
 from tensordict.utils import NestedKey
 from torch import nn
 
-from torchrl_suas.transforms.keys import OBS_KEY
+from torchrl_suas.transforms.keys import OBS_KEY, group_of
 
 __all__ = [
     "project",
     "first_order_xi",
     "uniform_in_box",
     "AttackContext",
+    "gather_agents",
     "Attack",
     "ATTACKS",
     "register_attack",
@@ -118,6 +120,33 @@ class AttackContext:
         if self.agent_mask is None:
             return torch.ones(shape, dtype=torch.bool, device=obs.device)
         return self.agent_mask.expand(shape)
+
+
+def gather_agents(ctx: AttackContext, need: torch.Tensor, exclude: Sequence[NestedKey] = ()) -> AttackContext | None:
+    """The context of the agents where ``need`` (bool ``[*agent_shape]``), gathered into one ``[K]`` batch.
+
+    Pair it with ``obs[need]`` and ``kappa[need]``. The tensordict keeps only the observation
+    group's entries (less ``exclude``, keys inside the group), indexed by ``need``. Valid for
+    per-agent (decentralised) models, whose ``Xi`` for one agent depends on that agent's entries
+    only; stateful attacks, whose state is laid out per slot, cannot use it.
+
+    Returns:
+        the sub-batch's context (``env_dims=0``, no ``update_envs``), or ``None`` when the
+        observation group is not batched over the agents (the attack must then see the whole batch).
+    """
+    sub = None
+    if ctx.tensordict is not None:
+        group = group_of(ctx.obs_key)
+        node = ctx.tensordict.get(group) if group else ctx.tensordict
+        if node.batch_size != need.shape:
+            return None
+        sub = (node.exclude(*exclude) if exclude else node)[need]
+        if group:
+            sub = TensorDict({group: sub}, batch_size=sub.batch_size, device=sub.device)
+    agent_mask = None if ctx.agent_mask is None else ctx.agent_mask.expand(need.shape)[need]
+    return AttackContext(generator=ctx.generator, event_dims=ctx.event_dims, env_dims=0, critic=ctx.critic,
+                         value_key=ctx.value_key, tensordict=sub, obs_key=ctx.obs_key, agent_mask=agent_mask,
+                         kappa_event=ctx.kappa_event)
 
 
 # --------------------------------------------------------------------------- base

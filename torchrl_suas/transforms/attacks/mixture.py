@@ -3,8 +3,13 @@
 :class:`MixedAttack` holds ``K`` stateless component attacks and weights ``w``. At every call it
 draws, independently per agent, a component ``k ~ Categorical(w)`` from the transform's generator
 and returns that component's ``Xi``. Every component respects ``Omega(S)``, so the mixture does.
-Every component runs on the whole batch (the selection is a ``torch.where``), so one call costs the
-sum of the components' costs.
+
+By default (``compact=True``) each component runs only on the agents that drew it, gathered into one
+batch (:func:`~torchrl_suas.transforms.attacks.base.gather_agents`), so one call costs about the
+weighted mean of the components' costs. With ``compact=False`` every component runs on the whole
+batch and a ``torch.where`` picks, at the sum of their costs. Both give each agent ``Xi`` from the
+same distribution; components that draw random numbers (PGD's random start) draw fewer of them when
+compact, so the two settings give different samples from the same seed.
 
 A training adversary that mixes the evaluation suite's entries (``attack=mixed`` in the ``robust``
 recipe, :mod:`torchrl_suas.training.adversary`) is the mixed strategy of a zero-sum game against
@@ -18,7 +23,7 @@ from typing import Sequence
 import torch
 from torch import nn
 
-from torchrl_suas.transforms.attacks.base import Attack, AttackContext, _event_view, _rand
+from torchrl_suas.transforms.attacks.base import Attack, AttackContext, _event_view, _rand, gather_agents
 
 __all__ = ["MixedAttack"]
 
@@ -34,6 +39,9 @@ class MixedAttack(Attack):
             state and corruption process, which a per-step draw would break).
         weights: the probability of each component (non-negative, summing to a positive number,
             normalised); default uniform.
+        compact: run each component only on the agents that drew it (default) or on all of them.
+            Compacting needs per-agent (decentralised) models; when the context's observation group
+            is not batched over the agents, the components run on the whole batch.
 
     Examples:
         >>> import torch
@@ -49,7 +57,8 @@ class MixedAttack(Attack):
 
     name = "mixed"
 
-    def __init__(self, components: Sequence[Attack], weights: Sequence[float] | None = None):
+    def __init__(self, components: Sequence[Attack], weights: Sequence[float] | None = None, *,
+                 compact: bool = True):
         super().__init__()
         components = list(components)
         if not components or not all(isinstance(c, Attack) for c in components):
@@ -62,6 +71,7 @@ class MixedAttack(Attack):
             raise ValueError(f"mixed attack: weights must be {len(components)} non-negative numbers with a positive "
                              f"sum, got {weights!r}")
         self.components = nn.ModuleList(components)
+        self.compact = bool(compact)
         self.register_buffer("probabilities", (w / w.sum()).float(), persistent=False)
 
     @property
@@ -76,12 +86,19 @@ class MixedAttack(Attack):
 
     def forward(self, obs, kappa, ctx):
         pick = self.choice(obs, ctx)
-        xi = obs
+        xi, kappa_full = obs, None
         for k, component in enumerate(self.components):
             chosen = pick == k
-            if bool(chosen.any()):
+            if not bool(chosen.any()):
+                continue
+            sub = gather_agents(ctx, chosen) if self.compact and not bool(chosen.all()) else None
+            if sub is None:
                 xi = torch.where(_event_view(chosen, ctx.event_dims), component(obs, kappa, ctx), xi)
+                continue
+            if kappa_full is None:
+                xi, kappa_full = xi.clone(), kappa.expand_as(obs)
+            xi[chosen] = component(obs[chosen], kappa_full[chosen], sub)
         return xi
 
     def extra_repr(self) -> str:
-        return f"probabilities={[round(p, 4) for p in self.probabilities.tolist()]}"
+        return f"probabilities={[round(p, 4) for p in self.probabilities.tolist()]}, compact={self.compact}"
