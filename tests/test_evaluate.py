@@ -303,6 +303,42 @@ def test_headline_paired_power_table_by_hand(tmp_path):
     assert table.splitlines()[2:] == ["| robust - neither, greedy | 3 | -0.67 | 0.58 | 0.96 | 3 | 66 |"]
 
 
+def test_pooled_pairs_by_hand(tmp_path, capsys):
+    """``tools/pooled_pairs.py``: pair (a, b) has per-seed means 1, 3 against 2, 5 (differences -1, -2),
+    pair (c, d) 4, 4 against 4, 6 (0, -2): per-pair means -1.50 and -1.00, pooled -1.25 with 3 of 4
+    cells lower, treated 3.00 and control 4.25; every replicate lies between the extreme cells. A
+    pair whose seeds differ, or whose sweeps met other traffic, is refused with exit 2."""
+    values = {"A": {"a": (1.0, 3.0), "b": (2.0, 5.0)}, "B": {"c": (4.0, 4.0), "d": (4.0, 6.0)}}
+    for name, policies in values.items():
+        for seed in (0, 1):
+            folder = tmp_path / name / f"seed{seed}" / "eval"
+            folder.mkdir(parents=True)
+            (folder / "config.yaml").write_text(f"eval_seed: {20000 + 1000 * seed}\nepisodes: 100\n")
+            (folder / "strongest.csv").write_text("policy,train_seed,R,action_mode,strongest_attack,nmac_events\n" + "".join(
+                f"{p},{seed},0.95,greedy,first_order@teacher,{v[seed]}\n" for p, v in policies.items()))
+    tool = load_tool("pooled_pairs")
+    pairs = ["--pair", f"a={tmp_path / 'A'}", f"b={tmp_path / 'A'}", "--pair", f"c={tmp_path / 'B'}", f"d={tmp_path / 'B'}"]
+    tool.main(pairs)
+    row = capsys.readouterr().out.splitlines()[-1]
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[:6] == ["0.95", "greedy", "-1.50", "-1.00", "3.00", "4.25"] and cells[7] == "0.75"
+    mean, lo, hi = (float(v) for v in cells[6].replace("[", "").replace("]", "").replace(",", "").split())
+    assert mean == -1.25 and -2.0 <= lo <= mean <= hi <= 0.0
+    (tmp_path / "B" / "seed1" / "eval" / "strongest.csv").write_text(
+        "policy,train_seed,R,action_mode,strongest_attack,nmac_events\nc,1,0.95,greedy,first_order@teacher,4.0\n")
+    with pytest.raises(SystemExit) as exit_:
+        tool.main(pairs)
+    assert exit_.value.code == 2 and "the cells differ" in capsys.readouterr().err
+    for seed in (0, 1):  # b's sweeps again, seed 1 on other traffic
+        folder = tmp_path / "C" / f"seed{seed}" / "eval"
+        folder.mkdir(parents=True)
+        (folder / "config.yaml").write_text(f"eval_seed: {99 if seed else 20000}\nepisodes: 100\n")
+        (folder / "strongest.csv").write_text((tmp_path / "A" / f"seed{seed}" / "eval" / "strongest.csv").read_text())
+    with pytest.raises(SystemExit) as exit_:
+        tool.main(["--pair", f"a={tmp_path / 'A'}", f"b={tmp_path / 'C'}"])
+    assert exit_.value.code == 2 and "eval_seed = 99" in capsys.readouterr().err
+
+
 def test_headline_ratio_table_by_hand():
     """``headline.py --power``'s ratio table: a policy with half nominal's NMAC events in every episode of
     both seeds has IQM ratio 0.5 with CI [0.50, 0.50] (the seeds are drawn together); a policy on other

@@ -11,6 +11,7 @@ from torchrl_suas.analysis.stats import (
     check_unique,
     interval_estimates,
     iqm_ratio,
+    pooled_difference,
     probability_of_improvement,
     score_matrix,
     seeds_needed,
@@ -117,6 +118,37 @@ def test_seeds_needed_depends_on_the_spread_relative_to_the_difference(sd, delta
 def _row(policy, seed, r, attack, episode, nmac, mode="greedy"):
     return {"policy": policy, "train_seed": seed, "R": r, "action_mode": mode, "attack": attack,
             "episode": episode, "nmac_events": nmac}
+
+
+def test_pooled_difference_by_hand():
+    """Two pairs, two seeds, differences d = [[-1, -3], [1, -1]]: mean -1, 3 of 4 cells lower. A
+    replicate with pairs (1, 1) and seeds (0, 0) averages d[1, 0] four times: 1; the crossed bootstrap
+    takes every cell of the drawn pairs and seeds, so its replicates are the means of d[rows][:, cols]."""
+    from torchrl_suas.analysis.stats import crossed_bootstrap_index
+
+    y = np.array([[4.0, 5.0], [2.0, 6.0]])
+    x = y + np.array([[-1.0, -3.0], [1.0, -1.0]])
+    r = pooled_difference(x, y, reps=4000, seed=3)
+    assert (r["mean"], r["lower"], r["pairs"], r["seeds"]) == (-1.0, 0.75, 2, 2)
+    assert (r["x"], r["y"]) == (3.25, 4.25)
+    rows, cols = crossed_bootstrap_index(2, 2, 4000, np.random.default_rng(3))
+    d = x - y
+    replicates = [d[np.ix_(rows[b], cols[b])].mean() for b in range(4000)]
+    assert (r["lo"], r["hi"]) == tuple(np.percentile(replicates, [2.5, 97.5]))
+    assert r["lo"] == -3.0 and r["hi"] == 1.0  # both extremes are single cells drawn four times
+    for bad in ((x, y[:1]), (x[0], y[0]), (x, np.full_like(y, np.nan))):
+        with pytest.raises(ValueError, match="pooled_difference"):
+            pooled_difference(*bad)
+
+
+def test_a_seed_shared_by_every_pair_widens_the_pooled_interval():
+    """Ten pairs whose difference is 0 on seed 0 and -4 on seed 1 in every pair: the seed's effect is
+    shared, so a replicate draws seeds (0, 0), (0, 1) or (1, 1) and the 95% interval is [-4, 0].
+    Resampling the 20 cells independently would give about -2 +- 0.9."""
+    y = np.full((10, 2), 5.0)
+    x = y + np.array([0.0, -4.0])
+    r = pooled_difference(x, y, reps=4000)
+    assert r["mean"] == -2.0 and (r["lo"], r["hi"]) == (-4.0, 0.0)
 
 
 def test_strongest_picks_the_most_nmacs():

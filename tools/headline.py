@@ -58,14 +58,14 @@ def _seed_files(folders: list[Path], name: str, seeds=None) -> dict[int, list[Pa
 SAME_TRAFFIC = ("eval_seed", "episodes", "corruption_probs", "max_batch", "simulator", "env", "attacks", "action_modes")
 
 
-def _check_same_traffic(paths: list[Path]) -> None:
+def check_same_traffic(paths: list[Path]) -> None:
     """Exit 2, naming the file and the key, when a joined sweep's ``config.yaml`` differs from the first's."""
     first = yaml.safe_load((paths[0].parent / "config.yaml").read_text())
     for path in paths[1:]:
         other = yaml.safe_load((path.parent / "config.yaml").read_text())
         for key in SAME_TRAFFIC:
             if other.get(key) != first.get(key):
-                print(f"headline.py: {path.parent / 'config.yaml'}: {key} = {other.get(key)!r}, but "
+                print(f"{path.parent / 'config.yaml'}: {key} = {other.get(key)!r}, but "
                       f"{paths[0].parent / 'config.yaml'} has {first.get(key)!r} (not the same traffic)", file=sys.stderr)
                 sys.exit(2)
 
@@ -84,7 +84,7 @@ def per_seed_sweeps(folders: list[Path], seeds=None) -> dict:
     ``seeds`` only, when given)."""
     found = _seed_files(folders, "episodes.csv", seeds)
     for paths in found.values():
-        _check_same_traffic(paths)
+        check_same_traffic(paths)
     return {seed: (_joined(paths, read_episodes_csv), _joined([p.parent / "summary.csv" for p in paths], read_results_csv))
             for seed, paths in found.items()}
 

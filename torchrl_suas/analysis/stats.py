@@ -19,7 +19,10 @@ bootstrap over episodes, and the CI says nothing about the spread across trainin
 - :func:`strongest`: per (policy, training seed, R, action mode), the attack of the suite with the
   most NMAC events per episode;
 - :func:`seeds_needed`: how many training seeds per procedure a comparison needs, from the spread of
-  the per-seed means (a planning figure).
+  the per-seed means (a planning figure);
+- :func:`pooled_difference`: the mean difference of per-seed means over several matched pairs of
+  procedures (e.g. every stage against its control without the KL terms), with the CI of a crossed
+  bootstrap over pairs and training seeds.
 
 Bootstraps are seeded (``seed``), so every table is reproducible.
 """
@@ -32,8 +35,9 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-__all__ = ["CELL", "bootstrap_index", "check_unique", "episode_key", "interval_estimates", "iqm_ratio",
-           "probability_of_improvement", "score_matrix", "seeds_needed", "stratified_bootstrap", "strongest"]
+__all__ = ["CELL", "bootstrap_index", "check_unique", "crossed_bootstrap_index", "episode_key", "interval_estimates",
+           "iqm_ratio", "pooled_difference", "probability_of_improvement", "score_matrix", "seeds_needed",
+           "stratified_bootstrap", "strongest"]
 
 #: The columns that identify one evaluated cell of episodes (besides the training seed).
 CELL = ("policy", "R", "action_mode", "attack")
@@ -247,3 +251,45 @@ def seeds_needed(sd: float, delta: float, alpha: float = 0.05, power: float = 0.
                          "(expected finite sd >= 0 and delta > 0, alpha in (0, 1), power in [0.5, 1))")
     z = NormalDist().inv_cdf(1 - alpha / 2) + NormalDist().inv_cdf(power)
     return max(2, math.ceil((1 if paired else 2) * (z * sd / delta) ** 2))
+
+
+def crossed_bootstrap_index(pairs: int, seeds: int, reps: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """The indices of :func:`pooled_difference`'s bootstrap: pairs ``[reps, pairs]`` and training seeds
+    ``[reps, seeds]``, each drawn with replacement and independently of the other."""
+    return rng.integers(pairs, size=(reps, pairs)), rng.integers(seeds, size=(reps, seeds))
+
+
+def pooled_difference(x: np.ndarray, y: np.ndarray, reps: int = 2000, seed: int = 0) -> dict[str, float]:
+    """The mean of ``x - y`` over every (pair, training seed) cell, with its 95% bootstrap CI.
+
+    ``x`` and ``y`` are ``[pairs, seeds]`` per-seed means (e.g. NMAC events per episode under the
+    strongest attack): row ``i`` holds the treated and the control procedure of matched pair ``i``
+    (e.g. a phase-2 stage and its control without the KL terms), column ``k`` training seed ``k``.
+    Seed ``k`` is one unit across pairs (the same teacher and evaluation traffic in every pair), and
+    each pair is a procedure with an effect of its own, so the cells are crossed, not independent.
+    Each replicate redraws the pairs and the seeds with replacement, independently, and averages the
+    differences of every (drawn pair, drawn seed) cell (:func:`crossed_bootstrap_index`): the
+    pigeonhole bootstrap of Owen (2007), which keeps both a seed's and a pair's effect shared by
+    their cells. Resampling the cells one by one would treat them as independent and give too narrow
+    an interval. The episode noise within a cell is in its mean and so in the spread across cells.
+
+    Returns:
+        ``{"mean", "lo", "hi"}`` of ``x - y``, ``"x"`` and ``"y"`` (the means of each side),
+        ``"lower"`` (the share of cells with ``x < y``), ``"pairs"`` and ``"seeds"``.
+
+    Examples:
+        >>> x = np.array([[1.0, 2.0], [3.0, 4.0]])
+        >>> r = pooled_difference(x, x + 1.0, reps=200)
+        >>> r["mean"], r["lo"], r["hi"], r["lower"]
+        (-1.0, -1.0, -1.0, 1.0)
+    """
+    x, y = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
+    if x.ndim != 2 or x.shape != y.shape or x.size == 0 or not (np.isfinite(x).all() and np.isfinite(y).all()):
+        raise ValueError(f"pooled_difference: matrices of shapes {x.shape} and {y.shape} (expected finite "
+                         "[pairs, seeds] of the same shape)")
+    d = x - y
+    rows, cols = crossed_bootstrap_index(*d.shape, reps, np.random.default_rng(seed))
+    replicates = d[rows[:, :, None], cols[:, None, :]].mean(axis=(1, 2))
+    lo, hi = _percentile_ci(replicates)
+    return {"mean": float(d.mean()), "lo": lo, "hi": hi, "x": float(x.mean()), "y": float(y.mean()),
+            "lower": float((d < 0).mean()), "pairs": d.shape[0], "seeds": d.shape[1]}
