@@ -200,8 +200,8 @@ class RobustConfig(TrainConfig):
         step (:class:`~torchrl_suas.transforms.MixedAttack`), e.g. the ``strongest`` suite's
         ``[first_order@teacher,first_order@policy_critic,pgd@policy_critic,policy_kl@policy_actor]``.
     attack_mix_compact: with ``attack=mixed``, run each entry only on the aircraft that drew it
-        (*ours*; the same distribution of Xi at about the mean of the entries' costs instead of their
-        sum, but other random draws). Default false: the mixed-adversary runs shipped before this key
+        (*ours*; the same distribution of Xi from other random draws, at a lower cost per step:
+        ``bench/mixture_cost.py``). Default false: the mixed-adversary runs shipped before this key
         existed reproduce bit for bit.
     warm_start: initialise (theta, phi) from the teacher instead of fresh weights.
     """

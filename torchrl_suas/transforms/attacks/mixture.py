@@ -5,9 +5,10 @@ draws, independently per agent, a component ``k ~ Categorical(w)`` from the tran
 and returns that component's ``Xi``. Every component respects ``Omega(S)``, so the mixture does.
 
 By default (``compact=True``) each component runs only on the agents that drew it, gathered into one
-batch (:func:`~torchrl_suas.transforms.attacks.base.gather_agents`), so one call costs about the
-weighted mean of the components' costs. With ``compact=False`` every component runs on the whole
-batch and a ``torch.where`` picks, at the sum of their costs. Both give each agent ``Xi`` from the
+batch (:func:`~torchrl_suas.transforms.attacks.base.gather_agents`). With ``compact=False`` every
+component runs on the whole batch and a ``torch.where`` picks, at the sum of their costs. Compacting
+saves what scales with the batch, not the fixed cost of each model call: ``bench/mixture_cost.py``
+measures the two. Both give each agent ``Xi`` from the
 same distribution; components that draw random numbers (PGD's random start) draw fewer of them when
 compact, so the two settings give different samples from the same seed.
 
