@@ -6,7 +6,7 @@
 for K in 0 1 2 3 4; do
   torchrl-suas robust --config-dir cfg/seed$K --config-name config
 done
-# The test sweeps under the protocol (not run yet: the next step of the KL-term test), on the traffic of
+# The test sweeps under the protocol (code b214a2e, two at a time; outputs in seed<K>/eval), on the traffic of
 # docs/results/tuned-strongest-100:
 for K in 0 1 2 3 4; do
   TEACHER=nominal_tuned_seed$K; [ $K = 0 ] && TEACHER=nominal_tuned
@@ -15,7 +15,7 @@ for K in 0 1 2 3 4; do
     attacks=strongest 'action_modes=[greedy,sampled]' 'corruption_probs=[0,0.15,0.35,0.5,0.95]' episodes=100 \
     eval_seed=$((20000 + 1000 * K)) workers=1 threads=1 progress=false run_dir=seed$K/eval
 done
-# then the KL-term test:
-#   python tools/headline.py docs/results/tuned-strongest-100 --add docs/results/robust-warm-d005-mix-strongest-100 \
-#     --add docs/results/neither-warm-d005-mix-strongest-100 --robust warm_d005_mix --vs neither_warm_d005_mix \
-#     --per-seed --power 1
+# the KL-term test with this adversary (docs/report-tuned.md, "Training against a mixed adversary"):
+python tools/headline.py docs/results/tuned-strongest-100 --add docs/results/robust-warm-d005-mix-strongest-100 \
+  --add docs/results/neither-warm-d005-mix-strongest-100 --robust warm_d005_mix --vs neither_warm_d005_mix \
+  --per-seed --power 1
