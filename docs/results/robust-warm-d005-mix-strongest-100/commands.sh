@@ -37,11 +37,12 @@ for VS in warm_d005_mad warm_d005_pc; do
     --robust warm_d005_mix --vs $VS
 done
 # each attack of the suite alone at R = 0.95 (mean over the five seeds' 100-episode means), this stage beside the
-# single-adversary stages:
+# single-adversary stages and its neither control:
 python - <<'PY'
 import csv, collections
 for folder in ("robust-warm-d005-mix-strongest-100", "robust-warm-d005-mad-strongest-100",
-               "robust-warm-d005-pc-strongest-100", "robust-warm-d005-last-strongest-100"):
+               "robust-warm-d005-pc-strongest-100", "robust-warm-d005-last-strongest-100",
+               "neither-warm-d005-mix-strongest-100"):
     cells = collections.defaultdict(list)
     for k in range(5):
         for row in csv.DictReader(open(f"docs/results/{folder}/seed{k}/eval/summary.csv")):
@@ -62,3 +63,8 @@ for k in range(5):
     print(run, f"kl_inv first {kl[0]:.3f}", f"last 10 {statistics.mean(kl[-10:]):.3f}", f"grad share {share:.4f}",
           f"cpu_s {log(run, 'time/cpu_s')[-1]:.0f}")
 PY
+# the cost of the compact mixture (attack_mix_compact=true, code 0ae60a3): per collection step, alone on the machine,
+python bench/mixture_cost.py
+python bench/mixture_cost.py --env-batch 64
+# and per run: seed 0 retrained with the option (beside one test sweep; its time/cpu_s against this stage's run's)
+torchrl-suas robust --config-dir cfg/seed0 --config-name config attack_mix_compact=true run_dir=wmc-seed0
