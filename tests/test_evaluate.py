@@ -321,7 +321,8 @@ def test_pooled_pairs_by_hand(tmp_path, capsys):
     tool.main(pairs)
     row = capsys.readouterr().out.splitlines()[-1]
     cells = [c.strip() for c in row.strip("|").split("|")]
-    assert cells[:6] == ["0.95", "greedy", "-1.50", "-1.00", "3.00", "4.25"] and cells[7] == "0.75"
+    assert cells[:6] == ["0.95", "greedy", "-1.50", "-1.00", "3.00", "4.25"] and cells[8] == "0.75"
+    assert cells[7] == "0.250"  # d = (-1, -2, 0, -2): 4 of the 16 sign patterns reach |mean| >= 1.25
     mean, lo, hi = (float(v) for v in cells[6].replace("[", "").replace("]", "").replace(",", "").split())
     assert mean == -1.25 and -2.0 <= lo <= mean <= hi <= 0.0
     (tmp_path / "B" / "seed1" / "eval" / "strongest.csv").write_text(

@@ -141,6 +141,19 @@ def test_pooled_difference_by_hand():
             pooled_difference(*bad)
 
 
+def test_sign_flip_p_by_hand():
+    """d = [1, 1]: of the 4 sign patterns, (+, +) and (-, -) reach |mean| >= 1 -> p = 0.5; d = [3, 1, 1]:
+    only the two patterns with every sign equal reach 5/3 -> 2/8; d = [1, -1] -> every pattern, p = 1;
+    20 equal entries (Monte Carlo): no random pattern of 20 signs is all equal, p = 1 / (1 + flips)."""
+    from torchrl_suas.analysis.stats import sign_flip_p
+
+    assert sign_flip_p(np.array([1.0, 1.0])) == 0.5
+    assert sign_flip_p(np.array([3.0, 1.0, 1.0])) == 0.25
+    assert sign_flip_p(np.array([1.0, -1.0])) == 1.0
+    assert sign_flip_p(np.ones(20), flips=999) == 1 / 1000
+    assert pooled_difference(np.zeros((2, 2)), np.ones((2, 2)), reps=100)["p"] == 2 / 16
+
+
 def test_a_seed_shared_by_every_pair_widens_the_pooled_interval():
     """Ten pairs whose difference is 0 on seed 0 and -4 on seed 1 in every pair: the seed's effect is
     shared, so a replicate draws seeds (0, 0), (0, 1) or (1, 1) and the 95% interval is [-4, 0].

@@ -1,6 +1,6 @@
 """Pool matched pairs of procedures: the mean difference of per-seed NMAC under the strongest attack.
 
-    python tools/pooled_pairs.py --pair LABEL=FOLDER[,FOLDER...] LABEL=FOLDER[,FOLDER...] [--pair ...] [--reps 2000]
+    python tools/pooled_pairs.py --pair LABEL=FOLDER[,FOLDER...] LABEL=FOLDER[,FOLDER...] [--pair ...] [--reps 2000] [--flips 200000]
 
 Each ``--pair`` names a treated and a control procedure (e.g. a phase-2 stage and its control
 without the KL terms), each by its policy label and the folders whose ``seed<k>/eval/strongest.csv``
@@ -8,9 +8,9 @@ hold its sweeps (the ``nmac_events`` column: a training seed's mean NMAC events 
 strongest attack, as ``headline.py --per-seed`` prints). Every pair must cover the same training
 seeds with the same traffic (the ``eval_seed``, ``episodes`` and ``corruption_probs`` of each
 sweep's ``config.yaml``). Prints, per R and action mode, each pair's mean difference and the
-pooled one, with the 95% CI of the crossed bootstrap over pairs and training seeds
-(:func:`torchrl_suas.analysis.stats.pooled_difference`), and the share of (pair, seed) cells in which
-the treated procedure had fewer NMACs. Five seeds of one pair detect only large differences
+pooled one, with the 95% CI of the crossed bootstrap over pairs and training seeds and the p-value
+of the sign-flip test (:func:`torchrl_suas.analysis.stats.pooled_difference`), and the share of
+(pair, seed) cells in which the treated procedure had fewer NMACs. Five seeds of one pair detect only large differences
 (``report-tuned.md``, "What five seeds can tell apart"); pooling asks whether the treatment helps on
 average over the procedures tried. Bad input: one line naming the argument or file, exit 2.
 """
@@ -66,7 +66,8 @@ def per_seed_means(label: str, folders: list[Path]) -> tuple[dict, dict]:
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--pair", nargs=2, action="append", required=True, metavar=("TREATED", "CONTROL"))
-    parser.add_argument("--reps", type=int, default=2000)
+    parser.add_argument("--reps", type=int, default=2000, help="bootstrap replicates")
+    parser.add_argument("--flips", type=int, default=200_000, help="random sign patterns of the sign-flip test")
     args = parser.parse_args(argv)
     pairs = []
     for treated, control in args.pair:
@@ -86,15 +87,15 @@ def main(argv=None) -> None:
     print(f"{len(pairs)} pairs x {len(seeds)} training seeds (seeds {seeds}); NMAC events per episode under "
           "the strongest attack, treated - control; 95% crossed bootstrap over pairs and seeds\n")
     print("| R | mode | " + " | ".join(f"{lt} - {lc}" for lt, lc, _, _ in pairs)
-          + " | pooled treated | pooled control | pooled difference [CI] | cells lower |")
-    print("|---|---|" + "---|" * (len(pairs) + 4))
+          + " | pooled treated | pooled control | pooled difference [CI] | sign-flip p | cells lower |")
+    print("|---|---|" + "---|" * (len(pairs) + 5))
     for r, mode in sorted({k[1:] for k in cells}, key=lambda c: (c[0], c[1] != "greedy")):
         x = np.array([[mt[(s, r, mode)] for s in seeds] for _, _, mt, _ in pairs])
         y = np.array([[mc[(s, r, mode)] for s in seeds] for _, _, _, mc in pairs])
-        res = pooled_difference(x, y, reps=args.reps)
+        res = pooled_difference(x, y, reps=args.reps, flips=args.flips)
         each = " | ".join(f"{d:+.2f}" for d in (x - y).mean(axis=1))
         print(f"| {r:g} | {mode} | {each} | {res['x']:.2f} | {res['y']:.2f} | "
-              f"{res['mean']:+.2f} [{res['lo']:+.2f}, {res['hi']:+.2f}] | {res['lower']:.2f} |")
+              f"{res['mean']:+.2f} [{res['lo']:+.2f}, {res['hi']:+.2f}] | {res['p']:.3f} | {res['lower']:.2f} |")
 
 
 if __name__ == "__main__":

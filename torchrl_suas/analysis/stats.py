@@ -22,7 +22,7 @@ bootstrap over episodes, and the CI says nothing about the spread across trainin
   the per-seed means (a planning figure);
 - :func:`pooled_difference`: the mean difference of per-seed means over several matched pairs of
   procedures (e.g. every stage against its control without the KL terms), with the CI of a crossed
-  bootstrap over pairs and training seeds.
+  bootstrap over pairs and training seeds and a sign-flip test (:func:`sign_flip_p`).
 
 Bootstraps are seeded (``seed``), so every table is reproducible.
 """
@@ -37,7 +37,7 @@ import numpy as np
 
 __all__ = ["CELL", "bootstrap_index", "check_unique", "crossed_bootstrap_index", "episode_key", "interval_estimates",
            "iqm_ratio", "pooled_difference", "probability_of_improvement", "score_matrix", "seeds_needed",
-           "stratified_bootstrap", "strongest"]
+           "sign_flip_p", "stratified_bootstrap", "strongest"]
 
 #: The columns that identify one evaluated cell of episodes (besides the training seed).
 CELL = ("policy", "R", "action_mode", "attack")
@@ -259,7 +259,20 @@ def crossed_bootstrap_index(pairs: int, seeds: int, reps: int, rng: np.random.Ge
     return rng.integers(pairs, size=(reps, pairs)), rng.integers(seeds, size=(reps, seeds))
 
 
-def pooled_difference(x: np.ndarray, y: np.ndarray, reps: int = 2000, seed: int = 0) -> dict[str, float]:
+def sign_flip_p(d: np.ndarray, flips: int = 20000, seed: int = 0) -> float:
+    """Two-sided p-value of ``mean(d) = 0`` by flipping the sign of each entry of ``d`` (see
+    :func:`pooled_difference`): exact over all ``2^n`` patterns for ``n <= 16``, else Monte Carlo."""
+    d = np.asarray(d, dtype=np.float64).ravel()
+    observed = abs(d.mean())
+    if d.size <= 16:
+        signs = 1 - 2 * ((np.arange(2 ** d.size)[:, None] >> np.arange(d.size)) & 1)
+        return float((np.abs(signs @ d) / d.size >= observed - 1e-12).mean())
+    signs = np.random.default_rng(seed).choice([-1.0, 1.0], size=(flips, d.size))
+    return float((1 + (np.abs(signs @ d) / d.size >= observed - 1e-12).sum()) / (1 + flips))
+
+
+def pooled_difference(x: np.ndarray, y: np.ndarray, reps: int = 2000, seed: int = 0, flips: int = 20000
+                      ) -> dict[str, float]:
     """The mean of ``x - y`` over every (pair, training seed) cell, with its 95% bootstrap CI.
 
     ``x`` and ``y`` are ``[pairs, seeds]`` per-seed means (e.g. NMAC events per episode under the
@@ -273,15 +286,23 @@ def pooled_difference(x: np.ndarray, y: np.ndarray, reps: int = 2000, seed: int 
     their cells. Resampling the cells one by one would treat them as independent and give too narrow
     an interval. The episode noise within a cell is in its mean and so in the spread across cells.
 
+    With few pairs and seeds a percentile bootstrap tends to be too narrow, so ``"p"`` adds a test
+    that holds for any number of cells: the two-sided sign-flip randomisation test of the null "in
+    every cell the treated and the control run are exchangeable" (the treatment changes nothing, and
+    the two runs' training noise is independent given what their cell shares), under which each
+    cell's difference is as likely to have either sign, independently of the others. ``p`` is the
+    share of sign patterns whose mean is at least as far from 0 as the observed one: all ``2^cells``
+    patterns up to 16 cells, else ``flips`` random patterns and the observed one.
+
     Returns:
-        ``{"mean", "lo", "hi"}`` of ``x - y``, ``"x"`` and ``"y"`` (the means of each side),
-        ``"lower"`` (the share of cells with ``x < y``), ``"pairs"`` and ``"seeds"``.
+        ``{"mean", "lo", "hi"}`` of ``x - y``, ``"p"`` (the sign-flip test), ``"x"`` and ``"y"`` (the
+        means of each side), ``"lower"`` (the share of cells with ``x < y``), ``"pairs"`` and ``"seeds"``.
 
     Examples:
         >>> x = np.array([[1.0, 2.0], [3.0, 4.0]])
         >>> r = pooled_difference(x, x + 1.0, reps=200)
-        >>> r["mean"], r["lo"], r["hi"], r["lower"]
-        (-1.0, -1.0, -1.0, 1.0)
+        >>> r["mean"], r["lo"], r["hi"], r["lower"], r["p"]
+        (-1.0, -1.0, -1.0, 1.0, 0.125)
     """
     x, y = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
     if x.ndim != 2 or x.shape != y.shape or x.size == 0 or not (np.isfinite(x).all() and np.isfinite(y).all()):
@@ -291,5 +312,5 @@ def pooled_difference(x: np.ndarray, y: np.ndarray, reps: int = 2000, seed: int 
     rows, cols = crossed_bootstrap_index(*d.shape, reps, np.random.default_rng(seed))
     replicates = d[rows[:, :, None], cols[:, None, :]].mean(axis=(1, 2))
     lo, hi = _percentile_ci(replicates)
-    return {"mean": float(d.mean()), "lo": lo, "hi": hi, "x": float(x.mean()), "y": float(y.mean()),
-            "lower": float((d < 0).mean()), "pairs": d.shape[0], "seeds": d.shape[1]}
+    return {"mean": float(d.mean()), "lo": lo, "hi": hi, "p": sign_flip_p(d, flips, seed), "x": float(x.mean()),
+            "y": float(y.mean()), "lower": float((d < 0).mean()), "pairs": d.shape[0], "seeds": d.shape[1]}
