@@ -314,10 +314,11 @@ def test_pooled_pairs_by_hand(tmp_path, capsys):
             folder = tmp_path / name / f"seed{seed}" / "eval"
             folder.mkdir(parents=True)
             (folder / "config.yaml").write_text(f"eval_seed: {20000 + 1000 * seed}\nepisodes: 100\n")
-            (folder / "strongest.csv").write_text("policy,train_seed,R,action_mode,strongest_attack,nmac_events\n" + "".join(
-                f"{p},{seed},0.95,greedy,first_order@teacher,{v[seed]}\n" for p, v in policies.items()))
+            rows = "".join(f"{p},{seed},0.95,greedy,first_order@teacher,{v[seed]}\n" for p, v in policies.items())
+            (folder / "strongest.csv").write_text("policy,train_seed,R,action_mode,strongest_attack,nmac_events\n" + rows)
     tool = load_tool("pooled_pairs")
-    pairs = ["--pair", f"a={tmp_path / 'A'}", f"b={tmp_path / 'A'}", "--pair", f"c={tmp_path / 'B'}", f"d={tmp_path / 'B'}"]
+    a, b = tmp_path / "A", tmp_path / "B"
+    pairs = ["--pair", f"a={a}", f"b={a}", "--pair", f"c={b}", f"d={b}"]
     tool.main(pairs)
     row = capsys.readouterr().out.splitlines()[-1]
     cells = [c.strip() for c in row.strip("|").split("|")]

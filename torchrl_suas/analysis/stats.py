@@ -253,7 +253,8 @@ def seeds_needed(sd: float, delta: float, alpha: float = 0.05, power: float = 0.
     return max(2, math.ceil((1 if paired else 2) * (z * sd / delta) ** 2))
 
 
-def crossed_bootstrap_index(pairs: int, seeds: int, reps: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def crossed_bootstrap_index(pairs: int, seeds: int, reps: int, rng: np.random.Generator
+                            ) -> tuple[np.ndarray, np.ndarray]:
     """The indices of :func:`pooled_difference`'s bootstrap: pairs ``[reps, pairs]`` and training seeds
     ``[reps, seeds]``, each drawn with replacement and independently of the other."""
     return rng.integers(pairs, size=(reps, pairs)), rng.integers(seeds, size=(reps, seeds))

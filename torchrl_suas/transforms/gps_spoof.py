@@ -384,9 +384,9 @@ class GPSSpoofTransform(Transform):
         everyone = bool(need.all())
         sub = None
         if not everyone and self.compact and self.attack.needs_grad and not self.attack.stateful and need.ndim >= 1:
-            group = group_of(self.observation_key)
-            local = (lambda key: key[-1]) if group else (lambda key: key)
-            sub = gather_agents(ctx, need, exclude=(local(self.clean_key), local(self.adv_key)))
+            group = group_of(self.observation_key)  # the excluded keys are named inside the group
+            exclude = [key[-1] if group else key for key in (self.clean_key, self.adv_key)]
+            sub = gather_agents(ctx, need, exclude=exclude)
         if sub is None:
             xi = project(self.attack(obs, kappa, ctx), obs, kappa).detach()
             return xi if everyone else torch.where(_event_view(need, ctx.event_dims), xi, obs)

@@ -2,27 +2,22 @@
 # Issue 13: the KL-term test pooled over every matched pair. Each pair is a phase-2 stage and its neither control
 # (the same configs with lambda_inv = lambda_anchor = 0: adversarial PPO alone), both at their final checkpoints,
 # five training seeds each, evaluated under the issue's protocol on the same traffic (each folder's commands.sh).
-# tools/pooled_pairs.py pools the per-seed strongest-attack means (seed<k>/eval/strongest.csv) and draws a crossed
-# bootstrap over pairs and training seeds (torchrl_suas.analysis.stats.pooled_difference). Code 8e33344.
+# tools/pooled_pairs.py pools the per-seed strongest-attack means (seed<k>/eval/strongest.csv): a crossed bootstrap
+# over pairs and training seeds and a sign-flip test (torchrl_suas.analysis.stats.pooled_difference). Code fa38fd6.
 D=docs/results
-python tools/pooled_pairs.py \
-  --pair robust=$D/tuned-strongest-100 neither=$D/tuned-strongest-100 \
-  --pair x4_d005=$D/robust-x4-d005-strongest-100,$D/delay-screen-seed2/d005 neither_x4_d005=$D/neither-x4-d005-strongest-100 \
-  --pair warm_d005=$D/robust-warm-d005-strongest-100 neither_warm_d005=$D/neither-warm-d005-strongest-100 \
-  --pair warm_d005_pc=$D/robust-warm-d005-pc-strongest-100 neither_warm_d005_pc=$D/neither-warm-d005-pc-strongest-100 \
-  --pair warm_d005_lra=$D/robust-warm-d005-lra-strongest-100 neither_warm_d005_lra=$D/neither-warm-d005-lra-strongest-100 \
-  --pair warm_d005_mad=$D/robust-warm-d005-mad-strongest-100 neither_warm_d005_mad=$D/neither-warm-d005-mad-strongest-100 \
+# the six pairs trained before the mixed adversary
+SIX=(
+  --pair robust=$D/tuned-strongest-100 neither=$D/tuned-strongest-100
+  --pair x4_d005=$D/robust-x4-d005-strongest-100,$D/delay-screen-seed2/d005 neither_x4_d005=$D/neither-x4-d005-strongest-100
+  --pair warm_d005=$D/robust-warm-d005-strongest-100 neither_warm_d005=$D/neither-warm-d005-strongest-100
+  --pair warm_d005_pc=$D/robust-warm-d005-pc-strongest-100 neither_warm_d005_pc=$D/neither-warm-d005-pc-strongest-100
+  --pair warm_d005_lra=$D/robust-warm-d005-lra-strongest-100 neither_warm_d005_lra=$D/neither-warm-d005-lra-strongest-100
+  --pair warm_d005_mad=$D/robust-warm-d005-mad-strongest-100 neither_warm_d005_mad=$D/neither-warm-d005-mad-strongest-100
+)
+python tools/pooled_pairs.py "${SIX[@]}" \
   --pair warm_d005_mix=$D/robust-warm-d005-mix-strongest-100 neither_warm_d005_mix=$D/neither-warm-d005-mix-strongest-100 \
   > $D/kl-pooled/final.md
-# the same without the mixed-adversary pair (the pairs that existed before it)
-python tools/pooled_pairs.py \
-  --pair robust=$D/tuned-strongest-100 neither=$D/tuned-strongest-100 \
-  --pair x4_d005=$D/robust-x4-d005-strongest-100,$D/delay-screen-seed2/d005 neither_x4_d005=$D/neither-x4-d005-strongest-100 \
-  --pair warm_d005=$D/robust-warm-d005-strongest-100 neither_warm_d005=$D/neither-warm-d005-strongest-100 \
-  --pair warm_d005_pc=$D/robust-warm-d005-pc-strongest-100 neither_warm_d005_pc=$D/neither-warm-d005-pc-strongest-100 \
-  --pair warm_d005_lra=$D/robust-warm-d005-lra-strongest-100 neither_warm_d005_lra=$D/neither-warm-d005-lra-strongest-100 \
-  --pair warm_d005_mad=$D/robust-warm-d005-mad-strongest-100 neither_warm_d005_mad=$D/neither-warm-d005-mad-strongest-100 \
-  > $D/kl-pooled/final-without-mix.md
+python tools/pooled_pairs.py "${SIX[@]}" > $D/kl-pooled/final-without-mix.md
 # both sides stopped at their safest checkpoint on validation traffic (the two selected pairs)
 python tools/pooled_pairs.py \
   --pair warm_d005_sel=$D/robust-warm-d005-sel-strongest-100 neither_warm_d005_sel=$D/neither-warm-d005-sel-strongest-100 \

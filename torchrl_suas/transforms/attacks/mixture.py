@@ -7,10 +7,10 @@ and returns that component's ``Xi``. Every component respects ``Omega(S)``, so t
 By default (``compact=True``) each component runs only on the agents that drew it, gathered into one
 batch (:func:`~torchrl_suas.transforms.attacks.base.gather_agents`). With ``compact=False`` every
 component runs on the whole batch and a ``torch.where`` picks, at the sum of their costs. Compacting
-saves what scales with the batch, not the fixed cost of each model call: ``bench/mixture_cost.py``
-measures the two. Both give each agent ``Xi`` from the
-same distribution; components that draw random numbers (PGD's random start) draw fewer of them when
-compact, so the two settings give different samples from the same seed.
+saves what scales with the batch, not the fixed cost of each model call (``bench/mixture_cost.py``
+measures both). Both settings give each agent ``Xi`` from the same distribution. Components that
+draw random numbers (PGD's random start) draw fewer of them when compact, so the two settings give
+different samples from the same seed.
 
 A training adversary that mixes the evaluation suite's entries (``attack=mixed`` in the ``robust``
 recipe, :mod:`torchrl_suas.training.adversary`) is the mixed strategy of a zero-sum game against
