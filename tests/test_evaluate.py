@@ -326,6 +326,12 @@ def test_pooled_pairs_by_hand(tmp_path, capsys):
     assert cells[7] == "0.250"  # d = (-1, -2, 0, -2): 4 of the 16 sign patterns reach |mean| >= 1.25
     mean, lo, hi = (float(v) for v in cells[6].replace("[", "").replace("]", "").replace(",", "").split())
     assert mean == -1.25 and -2.0 <= lo <= mean <= hi <= 0.0
+    tool.main(pairs + ["--leave-one-out", "0.95"])  # each pair left out: the other one's mean
+    left = capsys.readouterr().out.splitlines()[-2:]
+    assert left[0].startswith("| a - b | -1.00 [") and left[1].startswith("| c - d | -1.50 [")
+    with pytest.raises(SystemExit) as exit_:
+        tool.main(pairs + ["--leave-one-out", "0.5"])
+    assert exit_.value.code == 2 and "--leave-one-out: no cells at R = 0.5" in capsys.readouterr().err
     (tmp_path / "B" / "seed1" / "eval" / "strongest.csv").write_text(
         "policy,train_seed,R,action_mode,strongest_attack,nmac_events\nc,1,0.95,greedy,first_order@teacher,4.0\n")
     with pytest.raises(SystemExit) as exit_:

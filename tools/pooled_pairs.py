@@ -1,6 +1,6 @@
 """Pool matched pairs of procedures: the mean difference of per-seed NMAC under the strongest attack.
 
-    python tools/pooled_pairs.py --pair LABEL=FOLDER[,FOLDER...] LABEL=FOLDER[,FOLDER...] [--pair ...] [--reps 2000] [--flips 200000]
+    python tools/pooled_pairs.py --pair LABEL=FOLDER[,FOLDER...] LABEL=FOLDER[,FOLDER...] [--pair ...] [--reps 2000] [--flips 200000] [--leave-one-out R]
 
 Each ``--pair`` names a treated and a control procedure (e.g. a phase-2 stage and its control
 without the KL terms), each by its policy label and the folders whose ``seed<k>/eval/strongest.csv``
@@ -10,7 +10,8 @@ seeds with the same traffic (the ``eval_seed``, ``episodes`` and ``corruption_pr
 sweep's ``config.yaml``). Prints, per R and action mode, each pair's mean difference and the
 pooled one, with the 95% CI of the crossed bootstrap over pairs and training seeds and the p-value
 of the sign-flip test (:func:`torchrl_suas.analysis.stats.pooled_difference`), and the share of
-(pair, seed) cells in which the treated procedure had fewer NMACs. Five seeds of one pair detect only large differences
+(pair, seed) cells in which the treated procedure had fewer NMACs. ``--leave-one-out R`` adds the
+pooled difference at ``R`` with each pair left out in turn: whether one pair carries the result. Five seeds of one pair detect only large differences
 (``report-tuned.md``, "What five seeds can tell apart"); pooling asks whether the treatment helps on
 average over the procedures tried. Bad input: one line naming the argument or file, exit 2.
 """
@@ -68,6 +69,8 @@ def main(argv=None) -> None:
     parser.add_argument("--pair", nargs=2, action="append", required=True, metavar=("TREATED", "CONTROL"))
     parser.add_argument("--reps", type=int, default=2000, help="bootstrap replicates")
     parser.add_argument("--flips", type=int, default=200_000, help="random sign patterns of the sign-flip test")
+    parser.add_argument("--leave-one-out", type=float, metavar="R",
+                        help="also pool the pairs with each one left out, at this R")
     args = parser.parse_args(argv)
     pairs = []
     for treated, control in args.pair:
@@ -84,19 +87,39 @@ def main(argv=None) -> None:
         if set(mt) != cells:
             _fail(f"--pair {lt} {lc}: other seeds, R or modes than the first pair ({pairs[0][0]} {pairs[0][1]})")
     seeds = sorted({k[0] for k in cells})
+
+    def matrices(chosen, r, mode):
+        x = np.array([[mt[(s, r, mode)] for s in seeds] for _, _, mt, _ in chosen])
+        y = np.array([[mc[(s, r, mode)] for s in seeds] for _, _, _, mc in chosen])
+        return x, y
+
+    grid = sorted({k[1:] for k in cells}, key=lambda c: (c[0], c[1] != "greedy"))
+    modes = [m for r, m in grid if args.leave_one_out is not None and abs(r - args.leave_one_out) < 1e-9]
+    if args.leave_one_out is not None and not modes:
+        _fail(f"--leave-one-out: no cells at R = {args.leave_one_out:g} (the sweeps have R = "
+              f"{sorted({c[0] for c in grid})})")
     print(f"{len(pairs)} pairs x {len(seeds)} training seeds (seeds {seeds}); NMAC events per episode under "
           "the strongest attack, treated - control; 95% crossed bootstrap over pairs and seeds\n")
     print("| R | mode | " + " | ".join(f"{lt} - {lc}" for lt, lc, _, _ in pairs)
           + " | pooled treated | pooled control | pooled difference [CI] | sign-flip p | cells lower |")
     print("|---|---|" + "---|" * (len(pairs) + 5))
-    for r, mode in sorted({k[1:] for k in cells}, key=lambda c: (c[0], c[1] != "greedy")):
-        x = np.array([[mt[(s, r, mode)] for s in seeds] for _, _, mt, _ in pairs])
-        y = np.array([[mc[(s, r, mode)] for s in seeds] for _, _, _, mc in pairs])
+    for r, mode in grid:
+        x, y = matrices(pairs, r, mode)
         res = pooled_difference(x, y, reps=args.reps, flips=args.flips)
         each = " | ".join(f"{d:+.2f}" for d in (x - y).mean(axis=1))
         print(f"| {r:g} | {mode} | {each} | {res['x']:.2f} | {res['y']:.2f} | "
               f"{res['mean']:+.2f} [{res['lo']:+.2f}, {res['hi']:+.2f}] | {res['p']:.3f} | {res['lower']:.2f} |")
-
+    if not modes or len(pairs) < 2:
+        return
+    r = args.leave_one_out
+    print(f"\nLeaving each pair out at R = {r:g}: pooled difference [CI], sign-flip p\n")
+    print("| pair left out | " + " | ".join(modes) + " |")
+    print("|---|" + "---|" * len(modes))
+    for i, (lt, lc, _, _) in enumerate(pairs):
+        rest = pairs[:i] + pairs[i + 1:]
+        out = [pooled_difference(*matrices(rest, r, mode), reps=args.reps, flips=args.flips) for mode in modes]
+        print(f"| {lt} - {lc} | " + " | ".join(f"{o['mean']:+.2f} [{o['lo']:+.2f}, {o['hi']:+.2f}], {o['p']:.3f}"
+                                                for o in out) + " |")
 
 if __name__ == "__main__":
     main()

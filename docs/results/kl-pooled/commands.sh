@@ -16,7 +16,7 @@ SIX=(
 )
 python tools/pooled_pairs.py "${SIX[@]}" \
   --pair warm_d005_mix=$D/robust-warm-d005-mix-strongest-100 neither_warm_d005_mix=$D/neither-warm-d005-mix-strongest-100 \
-  > $D/kl-pooled/final.md
+  --leave-one-out 0.95 > $D/kl-pooled/final.md
 python tools/pooled_pairs.py "${SIX[@]}" > $D/kl-pooled/final-without-mix.md
 # both sides stopped at their safest checkpoint on validation traffic (the two selected pairs)
 python tools/pooled_pairs.py \
