@@ -66,9 +66,4 @@ PY
 # the cost of the compact mixture (attack_mix_compact=true, code 0ae60a3): per collection step, alone on the machine,
 python bench/mixture_cost.py
 python bench/mixture_cost.py --env-batch 64
-# and per run: seed 0 retrained with the option (beside one test sweep; its time/cpu_s against this stage's run's)
-torchrl-suas robust --config-dir cfg/seed0 --config-name config attack_mix_compact=true run_dir=wmc-seed0
-# its test sweep (one seed: a check of the option, not a comparison), outputs in compact-seed0/eval:
-torchrl-suas evaluate "policies=[wmc-seed0/checkpoints/final.pt]" 'labels=[warm_d005_mix_compact]' teacher=nominal_tuned \
-  attacks=strongest 'action_modes=[greedy,sampled]' 'corruption_probs=[0,0.15,0.35,0.5,0.95]' episodes=100 \
-  eval_seed=20000 workers=1 threads=1 progress=false run_dir=compact-seed0/eval
+# per run, and a five-seed replication of this stage with the option: docs/results/robust-warm-d005-mix-compact-strongest-100
