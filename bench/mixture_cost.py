@@ -3,7 +3,8 @@
 The adversary of the mix stage draws, per aircraft and step, one entry of the ``strongest`` suite
 (:class:`~torchrl_suas.transforms.MixedAttack`). Without compacting every entry runs on every
 aircraft, so a step costs the *sum* of the four attacks; compacted, each entry runs only on the
-aircraft that drew it, so a step should cost about their *mean*.
+aircraft that drew it, so a step costs at best about their *mean* (the part of each attack's cost
+that does not scale with the batch stays).
 
 On a warmed ``AirspaceEnv`` (the ``("next", ...)`` tensordicts of ``--snapshots`` consecutive steps),
 ``GPSSpoofTransform`` at R = 0.5 with ``adv_for_all`` (as in training) is timed in process CPU time

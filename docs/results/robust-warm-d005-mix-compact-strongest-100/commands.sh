@@ -15,4 +15,11 @@ done
 python tools/headline.py docs/results/tuned-strongest-100 --add docs/results/robust-warm-d005-mix-strongest-100 \
   --add docs/results/robust-warm-d005-mix-compact-strongest-100 --robust warm_d005_mix_compact --vs warm_d005_mix \
   --per-seed --power 1
-# the CPU of each run (time/cpu_s, the last value of the run's CSV log), against the full-mixture runs' 1174-1265
+# the CPU of each run (cpu_time of its final checkpoint), against the full-mixture runs' 1174-1265 (the counters of
+# torchrl_suas/pretrained/robust_warm_d005_mix_tuned[_seed<k>].json):
+python - <<'PY'
+import torch
+for k in range(5):
+    state = torch.load(f"wmc-seed{k}/checkpoints/final.pt", weights_only=True)["state"]
+    print(k, round(float(state["counters"]["cpu_time"])))
+PY
