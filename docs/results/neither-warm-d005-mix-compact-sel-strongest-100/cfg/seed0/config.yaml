@@ -1,0 +1,62 @@
+run_dir: /work/runs/mcs/nmc-seed0
+overwrite: false
+seed: 0
+device: cpu
+threads: 1
+progress: false
+env:
+  lambda_delay: 0.005
+logger:
+  backend: csv
+  project: torchrl-suas
+  wandb_mode: offline
+total_agent_transitions: 2000000
+max_iterations: 0
+num_envs: 16
+rollout_steps: 100
+collector_workers: 1
+collector:
+  backend: local
+  num_collectors: 1
+  num_cpus: 1.0
+epochs: 8
+minibatch_size: 1024
+lr: 0.00025
+gamma: 0.99
+lmbda: 0.95
+clip_epsilon: 0.2
+critic_coeff: 0.5
+entropy_coeff: 0.01
+loss_critic_type: l2
+max_grad_norm: 1.0
+entropy_schedule: constant
+lr_schedule: constant
+normalize_advantage: true
+value_norm: true
+value_norm_decay: 0.9
+model: {}
+checkpoint_every: 10
+resume: ''
+fork: false
+teacher: nominal_tuned
+lambda_inv: 0.0
+lambda_anchor: 0.0
+inv_grad_through_clean: true
+curriculum:
+- 0.0
+- 0.05
+- 0.15
+- 0.25
+- 0.35
+- 0.5
+curriculum_mode: staged
+attack: mixed
+attack_target: teacher
+kappa_dg: 60.0
+warm_start: true
+attack_mix_compact: true
+attack_mix:
+- first_order@teacher
+- first_order@policy_critic
+- pgd@policy_critic
+- policy_kl@policy_actor

@@ -1,0 +1,30 @@
+#!/bin/bash
+# Issue 13: the KL-term test of the mixed-adversary stage with both sides selected by the rule and on the validation
+# traffic of docs/results/robust-warm-d005-sel-strongest-100. The stage with the KL terms is the compact-mixture
+# replication (docs/results/robust-warm-d005-mix-compact-strongest-100, runs wmc-seed<K>, code 0ae60a3; its folder
+# robust-warm-d005-mix-compact-sel-strongest-100 has its selections and test sweeps). Its neither control was trained
+# here: cfg/seed<K>/config.yaml is that stage's config of seed K with lambda_inv = lambda_anchor = 0 and run_dir
+# nmc-seed<K>, which is the shipped neither_warm_d005_mix_tuned[_seed<K>] config with attack_mix_compact: true.
+# Code 5ff05dd trained, selected and evaluated; one thread, two jobs at a time. Not shipped. Per training seed K:
+for K in 0 1 2 3 4; do
+  TEACHER=nominal_tuned_seed$K; [ $K = 0 ] && TEACHER=nominal_tuned
+  torchrl-suas robust --config-dir cfg/seed$K --config-name config
+  # for each side: select on validation traffic (eval seeds 70000 + 1000 K .. + 31, which the test sweep never
+  # meets; the last line printed is the chosen checkpoint), then evaluate the chosen checkpoint under the issue's
+  # protocol, on the traffic of tuned-strongest-100
+  for SIDE in "wmc warm_d005_mix_compact_sel ../robust-warm-d005-mix-compact-sel-strongest-100" \
+              "nmc neither_warm_d005_mix_compact_sel ."; do
+    set -- $SIDE
+    CHOSEN=$(python tools/select_checkpoint.py --run $1-seed$K --teacher $TEACHER --eval-seed $((70000 + 1000 * K)) \
+      --episodes 16 --corruption-probs 0 0.95 --attacks '[first_order@teacher,first_order@policy_critic]' \
+      --out sel/$1-seed$K | tail -1)
+    torchrl-suas evaluate "policies=[$CHOSEN]" "labels=[$2]" teacher=$TEACHER attacks=strongest \
+      'action_modes=[greedy,sampled]' 'corruption_probs=[0,0.15,0.35,0.5,0.95]' episodes=100 \
+      eval_seed=$((20000 + 1000 * K)) workers=1 threads=1 progress=false run_dir=$3/seed$K/eval
+  done
+done
+# seed<K>/selection.md, selection.csv and validation/ of each folder: that side's validation sweep (from sel/<run>)
+# the KL-term test with both sides selected:
+python tools/headline.py docs/results/tuned-strongest-100 --add docs/results/robust-warm-d005-mix-compact-sel-strongest-100 \
+  --add docs/results/neither-warm-d005-mix-compact-sel-strongest-100 --add docs/results/robust-warm-d005-mix-compact-strongest-100 \
+  --robust warm_d005_mix_compact_sel --vs neither_warm_d005_mix_compact_sel --vs warm_d005_mix_compact --per-seed --power 1
