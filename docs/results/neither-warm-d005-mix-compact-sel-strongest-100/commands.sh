@@ -5,7 +5,7 @@
 # robust-warm-d005-mix-compact-sel-strongest-100 has its selections and test sweeps). Its neither control was trained
 # here: cfg/seed<K>/config.yaml is that stage's config of seed K with lambda_inv = lambda_anchor = 0 and run_dir
 # nmc-seed<K>, which is the shipped neither_warm_d005_mix_tuned[_seed<K>] config with attack_mix_compact: true.
-# Code 5ff05dd trained, selected and evaluated; one thread, two jobs at a time. Not shipped. Per training seed K:
+# Code 5ff05dd trained, selected and evaluated; one thread, two or three jobs at a time. Not shipped. Per training seed K:
 for K in 0 1 2 3 4; do
   TEACHER=nominal_tuned_seed$K; [ $K = 0 ] && TEACHER=nominal_tuned
   torchrl-suas robust --config-dir cfg/seed$K --config-name config
