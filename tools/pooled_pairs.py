@@ -7,13 +7,14 @@ without the KL terms), each by its policy label and the folders whose ``seed<k>/
 hold its sweeps (the ``nmac_events`` column: a training seed's mean NMAC events per episode under its
 strongest attack, as ``headline.py --per-seed`` prints). Every pair must cover the same training
 seeds, and each seed's two sweeps the same traffic (``headline.check_same_traffic``: the keys of
-``headline.SAME_TRAFFIC`` in each sweep's ``config.yaml``). Prints, per R and action mode, each pair's mean difference and the
-pooled one, with the 95% CI of the crossed bootstrap over pairs and training seeds and the p-value
+``headline.SAME_TRAFFIC`` in each sweep's ``config.yaml``). Prints, per R and action mode, each
+pair's mean difference and the pooled one, with the 95% CI of the crossed bootstrap over pairs and training seeds and the p-value
 of the sign-flip test (:func:`torchrl_suas.analysis.stats.pooled_difference`), and the share of
 (pair, seed) cells in which the treated procedure had fewer NMACs. ``--leave-one-out R`` adds the
 pooled difference at ``R`` with each pair left out in turn: whether one pair carries the result.
 Five seeds of one pair detect only large differences (``report-tuned.md``, "What five seeds can
-tell apart"); pooling asks whether the treatment helps on average over the procedures tried. Bad input: one line naming the argument or file, exit 2.
+tell apart"); pooling asks whether the treatment helps on average over the procedures tried.
+Bad input: one line naming the argument or file, exit 2.
 """
 
 from __future__ import annotations
