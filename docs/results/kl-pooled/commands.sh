@@ -18,8 +18,11 @@ python tools/pooled_pairs.py "${SIX[@]}" \
   --pair warm_d005_mix=$D/robust-warm-d005-mix-strongest-100 neither_warm_d005_mix=$D/neither-warm-d005-mix-strongest-100 \
   --leave-one-out 0.95 > $D/kl-pooled/final.md
 python tools/pooled_pairs.py "${SIX[@]}" > $D/kl-pooled/final-without-mix.md
-# both sides stopped at their safest checkpoint on validation traffic (the two selected pairs)
+# both sides stopped at their safest checkpoint on validation traffic (the three selected pairs; without the last
+# --pair and --leave-one-out it gives the two pairs selected before the mixed adversary's)
 python tools/pooled_pairs.py \
   --pair warm_d005_sel=$D/robust-warm-d005-sel-strongest-100 neither_warm_d005_sel=$D/neither-warm-d005-sel-strongest-100 \
   --pair warm_d005_pc_sel=$D/robust-warm-d005-pc-sel-strongest-100 neither_warm_d005_pc_sel=$D/neither-warm-d005-pc-sel-strongest-100 \
-  > $D/kl-pooled/selected.md
+  --pair warm_d005_mix_compact_sel=$D/robust-warm-d005-mix-compact-sel-strongest-100 \
+  neither_warm_d005_mix_compact_sel=$D/neither-warm-d005-mix-compact-sel-strongest-100 \
+  --leave-one-out 0.95 > $D/kl-pooled/selected.md
