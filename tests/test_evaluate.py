@@ -347,6 +347,42 @@ def test_pooled_pairs_by_hand(tmp_path, capsys):
     assert exit_.value.code == 2 and "eval_seed = 99" in capsys.readouterr().err
 
 
+def test_pooled_pairs_checkpoints_by_hand(tmp_path, capsys):
+    """``tools/pooled_pairs.py --checkpoints``: one pair of ``select_checkpoint.py`` sweeps, two seeds, the
+    treated run's checkpoints 10 and 25 (its last) with 1, 2 and 3, 5 NMAC events (seeds 0, 1) against
+    the control's 10 and 30 with 2, 4 and 2, 2. At iteration 10 the differences are -1, -2 (pooled -1.50,
+    treated 1.50, control 3.00, both cells lower); at ``final`` (25 against 30) +1, +3 (+2.00, treated
+    4.00, control 2.00, none lower), each with p = 0.5 (2 of the 4 sign patterns reach the mean). An iteration a sweep lacks is refused with exit 2, naming the file, and so
+    is ``--figure`` without ``--checkpoints``."""
+    values = {"T": {10: (1.0, 2.0), 25: (3.0, 5.0)}, "C": {10: (2.0, 4.0), 30: (2.0, 2.0)}}
+    for name, by_iteration in values.items():
+        for seed in (0, 1):
+            folder = tmp_path / name / f"seed{seed}" / "validation"
+            folder.mkdir(parents=True)
+            (folder / "config.yaml").write_text(f"eval_seed: {70000 + 1000 * seed}\nepisodes: 16\n")
+            rows = "".join(f"it{i},{seed},0.95,greedy,first_order@teacher,{v[seed]}\n" for i, v in by_iteration.items())
+            (folder / "strongest.csv").write_text("policy,train_seed,R,action_mode,strongest_attack,nmac_events\n" + rows)
+    tool = load_tool("pooled_pairs")
+    pair = ["--pair", f"t={tmp_path / 'T'}", f"c={tmp_path / 'C'}"]
+    tool.main(pair + ["--checkpoints", "10", "final"])
+    rows = [[c.strip() for c in line.strip("|").split("|")] for line in capsys.readouterr().out.splitlines()[-2:]]
+    assert [r[:3] + r[4:6] + r[7:] for r in rows] == [["10", "0.95", "greedy", "1.50", "3.00", "0.500", "1.00"],
+                                                      ["final", "0.95", "greedy", "4.00", "2.00", "0.500", "0.00"]]
+    assert rows[0][6].startswith("-1.50 [") and rows[1][6].startswith("+2.00 [")
+    with pytest.raises(SystemExit) as exit_:
+        tool.main(pair + ["--checkpoints", "25"])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and "has no checkpoint at iteration 25" in err and "C/seed0/validation" in err
+    with pytest.raises(SystemExit) as exit_:
+        tool.main(pair + ["--checkpoints", "last"])
+    assert exit_.value.code == 2 and "'last' is not an iteration" in capsys.readouterr().err
+    tool.main(pair + ["--checkpoints", "10", "final", "--figure", str(tmp_path / "fig.png")])
+    assert (tmp_path / "fig.png").stat().st_size > 0
+    with pytest.raises(SystemExit) as exit_:
+        tool.main(pair + ["--figure", str(tmp_path / "other.png")])
+    assert exit_.value.code == 2 and "--figure: needs --checkpoints" in capsys.readouterr().err
+
+
 def test_headline_ratio_table_by_hand():
     """``headline.py --power``'s ratio table: a policy with half nominal's NMAC events in every episode of
     both seeds has IQM ratio 0.5 with CI [0.50, 0.50] (the seeds are drawn together); a policy on other

@@ -1,6 +1,7 @@
 """Pool matched pairs of procedures: the mean difference of per-seed NMAC under the strongest attack.
 
     python tools/pooled_pairs.py --pair LABEL=FOLDER[,FOLDER...] LABEL=FOLDER[,FOLDER...] [--pair ...] [--reps 2000] [--flips 200000] [--leave-one-out R]
+        [--checkpoints ITERATION [ITERATION ...] [--sweep validation] [--figure F]]
 
 Each ``--pair`` names a treated and a control procedure (e.g. a phase-2 stage and its control
 without the KL terms), each by its policy label and the folders whose ``seed<k>/eval/strongest.csv``
@@ -14,6 +15,13 @@ of the sign-flip test (:func:`torchrl_suas.analysis.stats.pooled_difference`), a
 pooled difference at ``R`` with each pair left out in turn: whether one pair carries the result.
 Five seeds of one pair detect only large differences (``report-tuned.md``, "What five seeds can
 tell apart"); pooling asks whether the treatment helps on average over the procedures tried.
+
+``--checkpoints 20 50 final`` pools the checkpoint sweeps of ``tools/select_checkpoint.py`` instead, at
+those training iterations (``final``: each run's last checkpoint): each folder is a set of
+``seed<k>/`` whose ``--sweep`` folder (default ``validation``; ``heldout/validation`` for a
+``select_checkpoint.py --out seed<k>/heldout`` sweep) holds one run's ``strongest.csv``, with one
+``it<iteration>`` row per checkpoint and cell. That asks *when* in training the treatment helps.
+``--figure F`` plots the pooled difference along the checkpoints with its CI, one panel per R.
 Bad input: one line naming the argument or file, exit 2.
 """
 
@@ -27,6 +35,8 @@ import numpy as np
 from headline import check_same_traffic, seed_means
 
 from torchrl_suas.analysis.stats import pooled_difference
+from torchrl_suas.analysis.tables import read_results_csv
+from torchrl_suas.evaluation.selection import candidate_iteration
 
 
 def _fail(message: str) -> None:
@@ -65,6 +75,65 @@ def per_seed_means(label: str, folders: list[Path]) -> tuple[dict, dict]:
     return means, files
 
 
+def checkpoint_means(label: str, folders: list[Path], sweep: str, points: list[str]) -> tuple[dict, dict]:
+    """``({(seed, point, R, mode): mean NMAC events per episode}, {seed: its strongest.csv})`` of the
+    checkpoint sweeps ``<folder>/seed<k>/<sweep>/strongest.csv`` at the iterations ``points``
+    (``"final"``: the sweep's last checkpoint)."""
+    means, files = {}, {}
+    for folder in folders:
+        for path in sorted(folder.glob(f"seed*/{sweep}/strongest.csv")):
+            seed = int(path.relative_to(folder).parts[0][4:])
+            if seed in files:
+                _fail(f"--pair: {label!r} has training seed {seed} in {files[seed]} and in {path}")
+            rows = {}
+            for row in read_results_csv(path):
+                rows[(candidate_iteration(row["policy"]), float(row["R"]), row["action_mode"])] = float(row["nmac_events"])
+            iterations = sorted({k[0] for k in rows})
+            for point in points:
+                iteration = iterations[-1] if point == "final" else int(point)
+                if iteration not in iterations:
+                    _fail(f"--checkpoints: {path} has no checkpoint at iteration {point} (it has {iterations})")
+                for (i, r, mode), value in rows.items():
+                    if i == iteration:
+                        means[(seed, point, r, mode)] = value
+            files[seed] = path
+    if not means:
+        _fail(f"--pair: no seed<k>/{sweep}/strongest.csv under {', '.join(map(str, folders))} ({label})")
+    return means, files
+
+
+def plot_checkpoints(pooled: dict, points: list[str], path: Path, title: str) -> None:
+    """One panel per R: the pooled difference (treated - control) at each checkpoint with its 95% CI,
+    greedy solid and sampled dashed (``pooled``: ``{(point, R, mode): pooled_difference(...)}``)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rs = sorted({r for _, r, _ in pooled})
+    fig, axes = plt.subplots(1, len(rs), figsize=(5 * len(rs), 3.6), squeeze=False)
+    for ax, r in zip(axes[0], rs):
+        for mode, style, color in (("greedy", "-o", "C0"), ("sampled", "--s", "C1")):
+            found = [(i, pooled[(p, r, mode)]) for i, p in enumerate(points) if (p, r, mode) in pooled]
+            if not found:
+                continue
+            at = [i for i, _ in found]
+            ax.plot(at, [c["mean"] for _, c in found], style, color=color, label=mode)
+            ax.fill_between(at, [c["lo"] for _, c in found], [c["hi"] for _, c in found], color=color, alpha=0.15)
+        ax.axhline(0.0, color="k", lw=0.8)
+        ax.set_xticks(range(len(points)), points)
+        ax.set_xlabel("checkpoint (PPO iteration)")
+        ax.set_title(f"R = {r:g}: treated - control, NMAC/episode (95% CI)", fontsize=10)
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=8)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    print(f"wrote {path}", file=sys.stderr)
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--pair", nargs=2, action="append", required=True, metavar=("TREATED", "CONTROL"))
@@ -72,11 +141,29 @@ def main(argv=None) -> None:
     parser.add_argument("--flips", type=int, default=200_000, help="random sign patterns of the sign-flip test")
     parser.add_argument("--leave-one-out", type=float, metavar="R",
                         help="also pool the pairs with each one left out, at this R")
+    parser.add_argument("--checkpoints", nargs="+", metavar="ITERATION",
+                        help="pool checkpoint sweeps at these iterations ('final': each run's last)")
+    parser.add_argument("--sweep", default="validation",
+                        help="with --checkpoints: the folder of seed<k> that holds strongest.csv")
+    parser.add_argument("--figure", type=Path, help="with --checkpoints: plot the pooled difference to this file")
     args = parser.parse_args(argv)
+    if args.figure is not None and not args.checkpoints:
+        _fail("--figure: needs --checkpoints")
+    points = args.checkpoints or [None]
+    for point in points:
+        if point is not None and point != "final" and not point.isdigit():
+            _fail(f"--checkpoints: {point!r} is not an iteration nor 'final'")
+
+    def means_of(label, folders):
+        if args.checkpoints:
+            return checkpoint_means(label, folders, args.sweep, points)
+        means, files = per_seed_means(label, folders)
+        return {(s, None, r, m): v for (s, r, m), v in means.items()}, files
+
     pairs = []
     for treated, control in args.pair:
         (lt, ft), (lc, fc) = _side(treated), _side(control)
-        (mt, pt), (mc, pc) = per_seed_means(lt, ft), per_seed_means(lc, fc)
+        (mt, pt), (mc, pc) = means_of(lt, ft), means_of(lc, fc)
         if set(mt) != set(mc):
             _fail(f"--pair {lt} {lc}: the cells differ ({lt}: seeds {sorted(pt)}, {lc}: seeds {sorted(pc)}); "
                   "both must cover the same seeds, R and modes")
@@ -89,36 +176,41 @@ def main(argv=None) -> None:
             _fail(f"--pair {lt} {lc}: other seeds, R or modes than the first pair ({pairs[0][0]} {pairs[0][1]})")
     seeds = sorted({k[0] for k in cells})
 
-    def matrices(chosen, r, mode):
-        x = np.array([[mt[(s, r, mode)] for s in seeds] for _, _, mt, _ in chosen])
-        y = np.array([[mc[(s, r, mode)] for s in seeds] for _, _, _, mc in chosen])
+    def matrices(chosen, point, r, mode):
+        x = np.array([[mt[(s, point, r, mode)] for s in seeds] for _, _, mt, _ in chosen])
+        y = np.array([[mc[(s, point, r, mode)] for s in seeds] for _, _, _, mc in chosen])
         return x, y
 
-    grid = sorted({k[1:] for k in cells}, key=lambda c: (c[0], c[1] != "greedy"))
-    modes = [m for r, m in grid if args.leave_one_out is not None and abs(r - args.leave_one_out) < 1e-9]
-    if args.leave_one_out is not None and not modes:
+    grid = sorted({k[1:] for k in cells}, key=lambda c: (points.index(c[0]), c[1], c[2] != "greedy"))
+    lead = (lambda point: f"{point} | ") if args.checkpoints else (lambda point: "")
+    columns = [(p, m) for p, r, m in grid if args.leave_one_out is not None and abs(r - args.leave_one_out) < 1e-9]
+    if args.leave_one_out is not None and not columns:
         _fail(f"--leave-one-out: no cells at R = {args.leave_one_out:g} (the sweeps have R = "
-              f"{sorted({c[0] for c in grid})})")
+              f"{sorted({c[1] for c in grid})})")
+    sweeps = f"the checkpoint sweeps {args.sweep}/strongest.csv" if args.checkpoints else "the strongest attack"
     print(f"{len(pairs)} pairs x {len(seeds)} training seeds (seeds {seeds}); NMAC events per episode under "
-          "the strongest attack, treated - control; 95% crossed bootstrap over pairs and seeds\n")
-    print("| R | mode | " + " | ".join(f"{lt} - {lc}" for lt, lc, _, _ in pairs)
+          f"{sweeps}, treated - control; 95% crossed bootstrap over pairs and seeds\n")
+    print(f"| {lead('checkpoint')}R | mode | " + " | ".join(f"{lt} - {lc}" for lt, lc, _, _ in pairs)
           + " | pooled treated | pooled control | pooled difference [CI] | sign-flip p | cells lower |")
-    print("|---|---|" + "---|" * (len(pairs) + 5))
-    for r, mode in grid:
-        x, y = matrices(pairs, r, mode)
-        res = pooled_difference(x, y, reps=args.reps, flips=args.flips)
+    print(f"|{'---|' if args.checkpoints else ''}---|---|" + "---|" * (len(pairs) + 5))
+    pooled = {}
+    for point, r, mode in grid:
+        x, y = matrices(pairs, point, r, mode)
+        res = pooled[(point, r, mode)] = pooled_difference(x, y, reps=args.reps, flips=args.flips)
         each = " | ".join(f"{d:+.2f}" for d in (x - y).mean(axis=1))
-        print(f"| {r:g} | {mode} | {each} | {res['x']:.2f} | {res['y']:.2f} | "
+        print(f"| {lead(point)}{r:g} | {mode} | {each} | {res['x']:.2f} | {res['y']:.2f} | "
               f"{res['mean']:+.2f} [{res['lo']:+.2f}, {res['hi']:+.2f}] | {res['p']:.3f} | {res['lower']:.2f} |")
-    if not modes or len(pairs) < 2:
+    if args.figure is not None:
+        plot_checkpoints(pooled, points, args.figure, f"{len(pairs)} pairs x {len(seeds)} seeds, {args.sweep}")
+    if not columns or len(pairs) < 2:
         return
     r = args.leave_one_out
     print(f"\nLeaving each pair out at R = {r:g}: pooled difference [CI], sign-flip p\n")
-    print("| pair left out | " + " | ".join(modes) + " |")
-    print("|---|" + "---|" * len(modes))
+    print("| pair left out | " + " | ".join(f"{lead(p)}{m}".replace(" | ", " ") for p, m in columns) + " |")
+    print("|---|" + "---|" * len(columns))
     for i, (lt, lc, _, _) in enumerate(pairs):
         rest = pairs[:i] + pairs[i + 1:]
-        out = [pooled_difference(*matrices(rest, r, mode), reps=args.reps, flips=args.flips) for mode in modes]
+        out = [pooled_difference(*matrices(rest, p, r, m), reps=args.reps, flips=args.flips) for p, m in columns]
         print(f"| {lt} - {lc} | " + " | ".join(f"{o['mean']:+.2f} [{o['lo']:+.2f}, {o['hi']:+.2f}], {o['p']:.3f}"
                                                 for o in out) + " |")
 

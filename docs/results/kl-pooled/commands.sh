@@ -20,9 +20,14 @@ python tools/pooled_pairs.py "${SIX[@]}" \
 python tools/pooled_pairs.py "${SIX[@]}" > $D/kl-pooled/final-without-mix.md
 # both sides stopped at their safest checkpoint on validation traffic (the three selected pairs; without the last
 # --pair and --leave-one-out it gives the two pairs selected before the mixed adversary's)
-python tools/pooled_pairs.py \
-  --pair warm_d005_sel=$D/robust-warm-d005-sel-strongest-100 neither_warm_d005_sel=$D/neither-warm-d005-sel-strongest-100 \
-  --pair warm_d005_pc_sel=$D/robust-warm-d005-pc-sel-strongest-100 neither_warm_d005_pc_sel=$D/neither-warm-d005-pc-sel-strongest-100 \
-  --pair warm_d005_mix_compact_sel=$D/robust-warm-d005-mix-compact-sel-strongest-100 \
-  neither_warm_d005_mix_compact_sel=$D/neither-warm-d005-mix-compact-sel-strongest-100 \
-  --leave-one-out 0.95 > $D/kl-pooled/selected.md
+SEL=(
+  --pair warm_d005_sel=$D/robust-warm-d005-sel-strongest-100 neither_warm_d005_sel=$D/neither-warm-d005-sel-strongest-100
+  --pair warm_d005_pc_sel=$D/robust-warm-d005-pc-sel-strongest-100 neither_warm_d005_pc_sel=$D/neither-warm-d005-pc-sel-strongest-100
+  --pair warm_d005_mix_compact_sel=$D/robust-warm-d005-mix-compact-sel-strongest-100
+  neither_warm_d005_mix_compact_sel=$D/neither-warm-d005-mix-compact-sel-strongest-100
+)
+python tools/pooled_pairs.py "${SEL[@]}" --leave-one-out 0.95 > $D/kl-pooled/selected.md
+# when in training: the same runs' checkpoint sweeps on validation traffic (seed<k>/validation, 16 episodes per cell,
+# the two first-order attacks), every checkpoint that all 30 runs have
+python tools/pooled_pairs.py "${SEL[@]}" --checkpoints 20 30 40 50 60 70 final \
+  --figure $D/kl-pooled/fig_checkpoints_validation.png > $D/kl-pooled/checkpoints-validation.md
