@@ -376,6 +376,15 @@ def test_pooled_pairs_checkpoints_by_hand(tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_:
         tool.main(pair + ["--checkpoints", "last"])
     assert exit_.value.code == 2 and "'last' is not an iteration" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_:
+        tool.main(pair + ["--checkpoints", "10", "--sweep", "eval"])
+    assert exit_.value.code == 2 and "no seed<k>/eval/strongest.csv" in capsys.readouterr().err
+    (tmp_path / "T" / "seed0" / "eval").mkdir()  # a test sweep: its policy labels are not checkpoints
+    (tmp_path / "T" / "seed0" / "eval" / "strongest.csv").write_text(
+        "policy,train_seed,R,action_mode,strongest_attack,nmac_events\nt,0,0.95,greedy,first_order@teacher,1.0\n")
+    with pytest.raises(SystemExit) as exit_:
+        tool.main(pair + ["--checkpoints", "10", "--sweep", "eval"])
+    assert exit_.value.code == 2 and "'t' is not a candidate label" in capsys.readouterr().err
     tool.main(pair + ["--checkpoints", "10", "final", "--figure", str(tmp_path / "fig.png")])
     assert (tmp_path / "fig.png").stat().st_size > 0
     with pytest.raises(SystemExit) as exit_:

@@ -87,7 +87,11 @@ def checkpoint_means(label: str, folders: list[Path], sweep: str, points: list[s
                 _fail(f"--pair: {label!r} has training seed {seed} in {files[seed]} and in {path}")
             rows = {}
             for row in read_results_csv(path):
-                rows[(candidate_iteration(row["policy"]), float(row["R"]), row["action_mode"])] = float(row["nmac_events"])
+                try:
+                    iteration = candidate_iteration(row["policy"])
+                except ValueError as err:
+                    _fail(f"--checkpoints: {path}: {err} (not a select_checkpoint.py sweep)")
+                rows[(iteration, float(row["R"]), row["action_mode"])] = float(row["nmac_events"])
             iterations = sorted({k[0] for k in rows})
             for point in points:
                 iteration = iterations[-1] if point == "final" else int(point)
