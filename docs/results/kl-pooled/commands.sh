@@ -31,3 +31,8 @@ python tools/pooled_pairs.py "${SEL[@]}" --leave-one-out 0.95 > $D/kl-pooled/sel
 # the two first-order attacks), every checkpoint that all 30 runs have
 python tools/pooled_pairs.py "${SEL[@]}" --checkpoints 20 30 40 50 60 70 final \
   --figure $D/kl-pooled/fig_checkpoints_validation.png > $D/kl-pooled/checkpoints-validation.md
+# the same for the mixed-adversary pair alone on its second held-out set (seed<k>/heldout, 32 episodes per cell)
+python tools/pooled_pairs.py --pair warm_d005_mix_compact_sel=$D/robust-warm-d005-mix-compact-sel-strongest-100 \
+  neither_warm_d005_mix_compact_sel=$D/neither-warm-d005-mix-compact-sel-strongest-100 \
+  --checkpoints 10 20 30 40 50 60 70 final --sweep heldout/validation \
+  --figure $D/kl-pooled/fig_checkpoints_heldout_mix.png > $D/kl-pooled/checkpoints-heldout-mix.md

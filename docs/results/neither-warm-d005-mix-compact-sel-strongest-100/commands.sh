@@ -28,3 +28,22 @@ done
 python tools/headline.py docs/results/tuned-strongest-100 --add docs/results/robust-warm-d005-mix-compact-sel-strongest-100 \
   --add docs/results/neither-warm-d005-mix-compact-sel-strongest-100 --add docs/results/robust-warm-d005-mix-compact-strongest-100 \
   --robust warm_d005_mix_compact_sel --vs neither_warm_d005_mix_compact_sel --vs warm_d005_mix_compact --per-seed --power 1
+# A second held-out set (code f7e7c08): every checkpoint of both sides' runs on traffic that neither the validation nor
+# the test sweep meets (eval seeds 90000 + 1000 K .. + 63: 32 episodes at R = 0 and 0.95), the same two attacks;
+# seed<K>/heldout/ of each folder:
+for K in 0 1 2 3 4; do
+  TEACHER=nominal_tuned_seed$K; [ $K = 0 ] && TEACHER=nominal_tuned
+  for SIDE in "wmc ../robust-warm-d005-mix-compact-sel-strongest-100" "nmc ."; do
+    set -- $SIDE
+    python tools/select_checkpoint.py --run $1-seed$K --teacher $TEACHER --eval-seed $((90000 + 1000 * K)) \
+      --episodes 32 --corruption-probs 0 0.95 --attacks '[first_order@teacher,first_order@policy_critic]' \
+      --out $2/seed$K/heldout
+  done
+done
+# the split-half study of the rule and the transfer of each choice to the held-out set, per side:
+for R in docs/results/robust-warm-d005-mix-compact-sel-strongest-100 docs/results/neither-warm-d005-mix-compact-sel-strongest-100; do
+  python tools/selection_reliability.py --splits 200 --windows 0 1 2 --out $R/selection_reliability.csv \
+    $(for K in 0 1 2 3 4; do echo seed$K=$R/seed$K; done) --held-out $(for K in 0 1 2 3 4; do echo seed$K=$R/seed$K/heldout; done) \
+    > $R/selection_reliability.md
+done
+# the KL terms along training on the held-out set: docs/results/kl-pooled/commands.sh
