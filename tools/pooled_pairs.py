@@ -192,7 +192,8 @@ def main(argv=None) -> None:
         _fail(f"--leave-one-out: no cells at R = {args.leave_one_out:g} (the sweeps have R = "
               f"{sorted({c[1] for c in grid})})")
     sweeps = f"the checkpoint sweeps {args.sweep}/strongest.csv" if args.checkpoints else "the strongest attack"
-    print(f"{len(pairs)} pairs x {len(seeds)} training seeds (seeds {seeds}); NMAC events per episode under "
+    n_pairs = f"{len(pairs)} pair{'s' if len(pairs) > 1 else ''}"
+    print(f"{n_pairs} x {len(seeds)} training seeds (seeds {seeds}); NMAC events per episode under "
           f"{sweeps}, treated - control; 95% crossed bootstrap over pairs and seeds\n")
     print(f"| {lead('checkpoint')}R | mode | " + " | ".join(f"{lt} - {lc}" for lt, lc, _, _ in pairs)
           + " | pooled treated | pooled control | pooled difference [CI] | sign-flip p | cells lower |")
@@ -205,7 +206,7 @@ def main(argv=None) -> None:
         print(f"| {lead(point)}{r:g} | {mode} | {each} | {res['x']:.2f} | {res['y']:.2f} | "
               f"{res['mean']:+.2f} [{res['lo']:+.2f}, {res['hi']:+.2f}] | {res['p']:.3f} | {res['lower']:.2f} |")
     if args.figure is not None:
-        plot_checkpoints(pooled, points, args.figure, f"{len(pairs)} pairs x {len(seeds)} seeds, {args.sweep}")
+        plot_checkpoints(pooled, points, args.figure, f"{n_pairs} x {len(seeds)} seeds, {args.sweep}")
     if not columns or len(pairs) < 2:
         return
     r = args.leave_one_out

@@ -18,6 +18,12 @@ python tools/pooled_pairs.py "${SIX[@]}" \
   --pair warm_d005_mix=$D/robust-warm-d005-mix-strongest-100 neither_warm_d005_mix=$D/neither-warm-d005-mix-strongest-100 \
   --leave-one-out 0.95 > $D/kl-pooled/final.md
 python tools/pooled_pairs.py "${SIX[@]}" > $D/kl-pooled/final-without-mix.md
+# the seven and the mixed-adversary pair retrained (the compact replication and its control's last checkpoints)
+python tools/pooled_pairs.py "${SIX[@]}" \
+  --pair warm_d005_mix=$D/robust-warm-d005-mix-strongest-100 neither_warm_d005_mix=$D/neither-warm-d005-mix-strongest-100 \
+  --pair warm_d005_mix_compact=$D/robust-warm-d005-mix-compact-strongest-100 \
+  neither_warm_d005_mix_compact=$D/neither-warm-d005-mix-compact-strongest-100 \
+  --leave-one-out 0.95 > $D/kl-pooled/final-with-mix-replicate.md
 # both sides stopped at their safest checkpoint on validation traffic (the three selected pairs; without the last
 # --pair and --leave-one-out it gives the two pairs selected before the mixed adversary's)
 SEL=(
