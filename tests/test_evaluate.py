@@ -303,19 +303,24 @@ def test_headline_paired_power_table_by_hand(tmp_path):
     assert table.splitlines()[2:] == ["| robust - neither, greedy | 3 | -0.67 | 0.58 | 0.96 | 3 | 66 |"]
 
 
+def _strongest_sweeps(root, values: dict, sweep: str = "eval") -> None:
+    """``root/<name>/seed<k>/<sweep>/{config.yaml,strongest.csv}`` for training seeds 0 and 1:
+    ``values[name][policy]`` holds the two seeds' NMAC events at R = 0.95, greedy."""
+    for name, policies in values.items():
+        for seed in (0, 1):
+            folder = root / name / f"seed{seed}" / sweep
+            folder.mkdir(parents=True)
+            (folder / "config.yaml").write_text(f"eval_seed: {20000 + 1000 * seed}\nepisodes: 100\n")
+            rows = "".join(f"{p},{seed},0.95,greedy,first_order@teacher,{v[seed]}\n" for p, v in policies.items())
+            (folder / "strongest.csv").write_text("policy,train_seed,R,action_mode,strongest_attack,nmac_events\n" + rows)
+
+
 def test_pooled_pairs_by_hand(tmp_path, capsys):
     """``tools/pooled_pairs.py``: pair (a, b) has per-seed means 1, 3 against 2, 5 (differences -1, -2),
     pair (c, d) 4, 4 against 4, 6 (0, -2): per-pair means -1.50 and -1.00, pooled -1.25 with 3 of 4
     cells lower, treated 3.00 and control 4.25; every replicate lies between the extreme cells. A
     pair whose seeds differ, or whose sweeps met other traffic, is refused with exit 2."""
-    values = {"A": {"a": (1.0, 3.0), "b": (2.0, 5.0)}, "B": {"c": (4.0, 4.0), "d": (4.0, 6.0)}}
-    for name, policies in values.items():
-        for seed in (0, 1):
-            folder = tmp_path / name / f"seed{seed}" / "eval"
-            folder.mkdir(parents=True)
-            (folder / "config.yaml").write_text(f"eval_seed: {20000 + 1000 * seed}\nepisodes: 100\n")
-            rows = "".join(f"{p},{seed},0.95,greedy,first_order@teacher,{v[seed]}\n" for p, v in policies.items())
-            (folder / "strongest.csv").write_text("policy,train_seed,R,action_mode,strongest_attack,nmac_events\n" + rows)
+    _strongest_sweeps(tmp_path, {"A": {"a": (1.0, 3.0), "b": (2.0, 5.0)}, "B": {"c": (4.0, 4.0), "d": (4.0, 6.0)}})
     tool = load_tool("pooled_pairs")
     a, b = tmp_path / "A", tmp_path / "B"
     pairs = ["--pair", f"a={a}", f"b={a}", "--pair", f"c={b}", f"d={b}"]
@@ -352,16 +357,11 @@ def test_pooled_pairs_checkpoints_by_hand(tmp_path, capsys):
     treated run's checkpoints 10 and 25 (its last) with 1, 2 and 3, 5 NMAC events (seeds 0, 1) against
     the control's 10 and 30 with 2, 4 and 2, 2. At iteration 10 the differences are -1, -2 (pooled -1.50,
     treated 1.50, control 3.00, both cells lower); at ``final`` (25 against 30) +1, +3 (+2.00, treated
-    4.00, control 2.00, none lower), each with p = 0.5 (2 of the 4 sign patterns reach the mean). An iteration a sweep lacks is refused with exit 2, naming the file, and so
-    is ``--figure`` without ``--checkpoints``."""
-    values = {"T": {10: (1.0, 2.0), 25: (3.0, 5.0)}, "C": {10: (2.0, 4.0), 30: (2.0, 2.0)}}
-    for name, by_iteration in values.items():
-        for seed in (0, 1):
-            folder = tmp_path / name / f"seed{seed}" / "validation"
-            folder.mkdir(parents=True)
-            (folder / "config.yaml").write_text(f"eval_seed: {70000 + 1000 * seed}\nepisodes: 16\n")
-            rows = "".join(f"it{i},{seed},0.95,greedy,first_order@teacher,{v[seed]}\n" for i, v in by_iteration.items())
-            (folder / "strongest.csv").write_text("policy,train_seed,R,action_mode,strongest_attack,nmac_events\n" + rows)
+    4.00, control 2.00, none lower), each with p = 0.5 (2 of the 4 sign patterns reach the mean). An
+    iteration a sweep lacks is refused with exit 2, naming the file, and so is ``--figure`` without
+    ``--checkpoints``."""
+    _strongest_sweeps(tmp_path, {"T": {"it10": (1.0, 2.0), "it25": (3.0, 5.0)},
+                                 "C": {"it10": (2.0, 4.0), "it30": (2.0, 2.0)}}, sweep="validation")
     tool = load_tool("pooled_pairs")
     pair = ["--pair", f"t={tmp_path / 'T'}", f"c={tmp_path / 'C'}"]
     tool.main(pair + ["--checkpoints", "10", "final"])
