@@ -85,21 +85,20 @@ def checkpoint_means(label: str, folders: list[Path], sweep: str, points: list[s
             seed = int(path.relative_to(folder).parts[0][4:])
             if seed in files:
                 _fail(f"--pair: {label!r} has training seed {seed} in {files[seed]} and in {path}")
-            rows = {}
+            by_iteration: dict[int, dict] = {}
             for row in read_results_csv(path):
                 try:
                     iteration = candidate_iteration(row["policy"])
                 except ValueError as err:
                     _fail(f"--checkpoints: {path}: {err} (not a select_checkpoint.py sweep)")
-                rows[(iteration, float(row["R"]), row["action_mode"])] = float(row["nmac_events"])
-            iterations = sorted({k[0] for k in rows})
+                by_iteration.setdefault(iteration, {})[(float(row["R"]), row["action_mode"])] = float(row["nmac_events"])
+            iterations = sorted(by_iteration)
             for point in points:
                 iteration = iterations[-1] if point == "final" else int(point)
-                if iteration not in iterations:
+                if iteration not in by_iteration:
                     _fail(f"--checkpoints: {path} has no checkpoint at iteration {point} (it has {iterations})")
-                for (i, r, mode), value in rows.items():
-                    if i == iteration:
-                        means[(seed, point, r, mode)] = value
+                for (r, mode), value in by_iteration[iteration].items():
+                    means[(seed, point, r, mode)] = value
             files[seed] = path
     if not means:
         _fail(f"--pair: no seed<k>/{sweep}/strongest.csv under {', '.join(map(str, folders))} ({label})")
@@ -186,7 +185,9 @@ def main(argv=None) -> None:
         return x, y
 
     grid = sorted({k[1:] for k in cells}, key=lambda c: (points.index(c[0]), c[1], c[2] != "greedy"))
-    lead = (lambda point: f"{point} | ") if args.checkpoints else (lambda point: "")
+    def lead(point, sep=" | "):  # the checkpoint column, absent for test sweeps (point None)
+        return "" if point is None else f"{point}{sep}"
+
     columns = [(p, m) for p, r, m in grid if args.leave_one_out is not None and abs(r - args.leave_one_out) < 1e-9]
     if args.leave_one_out is not None and not columns:
         _fail(f"--leave-one-out: no cells at R = {args.leave_one_out:g} (the sweeps have R = "
@@ -195,7 +196,7 @@ def main(argv=None) -> None:
     n_pairs = f"{len(pairs)} pair{'s' if len(pairs) > 1 else ''}"
     print(f"{n_pairs} x {len(seeds)} training seeds (seeds {seeds}); NMAC events per episode under "
           f"{sweeps}, treated - control; 95% crossed bootstrap over pairs and seeds\n")
-    print(f"| {lead('checkpoint')}R | mode | " + " | ".join(f"{lt} - {lc}" for lt, lc, _, _ in pairs)
+    print(f"| {lead('checkpoint' if args.checkpoints else None)}R | mode | " + " | ".join(f"{lt} - {lc}" for lt, lc, _, _ in pairs)
           + " | pooled treated | pooled control | pooled difference [CI] | sign-flip p | cells lower |")
     print(f"|{'---|' if args.checkpoints else ''}---|---|" + "---|" * (len(pairs) + 5))
     pooled = {}
@@ -211,7 +212,7 @@ def main(argv=None) -> None:
         return
     r = args.leave_one_out
     print(f"\nLeaving each pair out at R = {r:g}: pooled difference [CI], sign-flip p\n")
-    print("| pair left out | " + " | ".join(f"{lead(p)}{m}".replace(" | ", " ") for p, m in columns) + " |")
+    print("| pair left out | " + " | ".join(f"{lead(p, ' ')}{m}" for p, m in columns) + " |")
     print("|---|" + "---|" * len(columns))
     for i, (lt, lc, _, _) in enumerate(pairs):
         rest = pairs[:i] + pairs[i + 1:]
