@@ -47,3 +47,24 @@ for R in docs/results/robust-warm-d005-mix-compact-sel-strongest-100 docs/result
     > $R/selection_reliability.md
 done
 # the KL terms along training on the held-out set: docs/results/kl-pooled/commands.sh
+# the report's R = 0.95 figures from these tables (mean of greedy and sampled on the held-out set; the chosen
+# checkpoints' greedy validation means):
+python - <<'PY'
+import csv
+for side in ("robust", "neither"):
+    folder, rows = f"docs/results/{side}-warm-d005-mix-compact-sel-strongest-100", {"chosen": [], "last": [], "random": [], "best": []}
+    val95 = []
+    for k in range(5):
+        val = list(csv.DictReader(open(f"{folder}/seed{k}/selection.csv")))
+        chosen = next(r for r in val if r["chosen"] == "1")
+        val95.append(float(chosen["nmac/greedy/R=0.95"]))
+        held = {r["iteration"]: (float(r["nmac/greedy/R=0.95"]) + float(r["nmac/sampled/R=0.95"])) / 2
+                for r in csv.DictReader(open(f"{folder}/seed{k}/heldout/selection.csv"))}
+        last = max(held, key=int)
+        for key, value in (("chosen", held[chosen["iteration"]]), ("last", held[last]),
+                           ("random", sum(held.values()) / len(held)), ("best", min(held.values()))):
+            rows[key].append(value)
+        print(f"{side} seed {k}: chosen {chosen['iteration']} {held[chosen['iteration']]:.2f}, last {held[last]:.2f}, "
+              f"best {min(held.values()):.2f} at {min(held, key=held.get)}")
+    print(side, {key: round(sum(v) / 5, 2) for key, v in rows.items()}, "validation, greedy:", round(sum(val95) / 5, 2))
+PY
