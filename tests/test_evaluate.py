@@ -424,3 +424,37 @@ def test_a_policy_evaluated_alone_joins_a_sweep_of_the_same_traffic(tmp_path, ca
     with pytest.raises(SystemExit) as error:
         headline.per_seed_sweeps([tmp_path / "a", tmp_path / "c"])
     assert error.value.code == 2 and "c/seed0/eval/config.yaml: eval_seed" in capsys.readouterr().err
+
+
+def test_headline_pools_the_seeds_of_several_folders(tmp_path, capsys):
+    """``headline.py A B``: B's training seeds join A's. Sweeps of different lengths are refused (exit 2,
+    naming the file) unless ``--episodes N`` keeps the first N episodes of every cell; then each seed's
+    strongest-attack means are those of its first N episodes, and the completed fractions (over all of
+    a sweep's episodes) are left out. A seed found in two folders is refused."""
+    args = ["env.horizon=80", "progress=false", "plot=false", "policies=[nominal]", "corruption_probs=[0.0,1.0]",
+            "bootstrap_reps=100", "max_batch=3", "workers=1"]
+    for folder, seed, episodes in (("a", 0, 3), ("b", 1, 2), ("c", 0, 2)):
+        run(parse_config(EvalConfig, args + [f"episodes={episodes}", f"eval_seed={20000 + 1000 * seed}",
+                                             f"run_dir={tmp_path / folder / f'seed{seed}' / 'eval'}"]))
+    headline = load_tool("headline")
+    a, b = tmp_path / "a", tmp_path / "b"
+    for kwargs, message in (({}, "b/seed1/eval/config.yaml: episodes = 2, but"),
+                            ({"episodes": 3}, "b/seed1/eval/config.yaml: episodes = 2, fewer than --episodes 3")):
+        with pytest.raises(SystemExit) as error:
+            headline.per_seed_sweeps([a], pooled=[b], **kwargs)
+        assert error.value.code == 2 and message in capsys.readouterr().err
+    with pytest.raises(SystemExit) as error:
+        headline.per_seed_sweeps([a], pooled=[tmp_path / "c"])
+    assert error.value.code == 2 and "training seed 0 is also in" in capsys.readouterr().err
+    pooled = headline.per_seed_sweeps([a], pooled=[b], episodes=2)
+    assert list(pooled) == [0, 1]
+    first = [r for r in headline.per_seed_sweeps([a])[0][0] if r["episode"] < 2]
+    text = lambda rows: [sorted((k, str(v)) for k, v in r.items()) for r in rows]  # noqa: E731  (str: nan == nan)
+    assert text(pooled[0][0]) == text(first) and text(pooled[1][0]) == text(headline.per_seed_sweeps([b])[1][0])
+    assert all(math.isnan(s["completed_fraction"]) for rows in pooled.values() for s in rows[1])
+    means = headline.seed_means([a], pooled=[b], episodes=2)
+    for seed, rows in ((0, first), (1, pooled[1][0])):
+        at_1 = [r["nmac_events"] for r in rows if r["R"] == 1.0 and r["action_mode"] == "greedy"]
+        assert len(at_1) == 2 and means[("nominal", "greedy")][1.0][seed] == pytest.approx(sum(at_1) / 2)
+    assert headline.seed_means([a]) == {k: {r: {0: v[0]} for r, v in by_r.items() if 0 in v}
+                                        for k, by_r in headline.seed_means([a], episodes=3).items()}

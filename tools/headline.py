@@ -1,6 +1,6 @@
 """Headline tables of a ``reproduce ... suite=strongest`` run: the strongest attack, greedy and sampled.
 
-    python tools/headline.py <reproduce run folder> [--add FOLDER ...] [--label tuned] [--robust LABEL] [--vs LABEL ...] [--seeds K ...] [--figure F] [--per-seed] [--power DELTA]
+    python tools/headline.py <reproduce run folder> [FOLDER ...] [--add FOLDER ...] [--episodes N] [--label tuned] [--robust LABEL] [--vs LABEL ...] [--seeds K ...] [--figure F] [--per-seed] [--power DELTA]
 
 reads each finished seed's ``seed<k>/eval/{episodes,summary}.csv``, pools them with
 :func:`~torchrl_suas.analysis.tables.pool_seeds` (what the run writes to ``results_all.csv``: means
@@ -13,6 +13,12 @@ episode under its strongest attack (the ``nmac_events`` column of ``seed<k>/eval
 ``eval_seed``, ``episodes`` and ``corruption_probs``; ``evaluate`` seeds a rollout by its place in
 that grid, not by the policy) for the seeds the first folder has: its policies the first folder
 lacks, e.g. a policy trained later, evaluated alone (so the seeds pooled are the first folder's).
+Several run folders pool their training seeds (``headline.py A B``: A's seeds and B's; a seed found
+in two is refused), e.g. more training seeds of the same procedures evaluated later; ``--add`` folders
+then join every pooled seed. ``--episodes N`` keeps the first N episodes of every cell, to pool sweeps
+of different lengths (each seed's strongest attack is then chosen on those episodes, and the
+completed-flight fractions, which the sweeps' ``summary.csv`` hold over all their episodes, are left
+out); sweeps of different lengths without it are refused.
 ``--vs LABEL`` (repeatable) adds a reference to the probabilities of improvement. ``--seeds K ...``
 pools only those training seeds, e.g. the seeds a reference was trained for: P(improvement) compares
 every training run of a policy with every run of the reference, so both must cover the same seeds.
@@ -26,6 +32,7 @@ its teacher, training seed and traffic), and each policy's IQM ratio to nominal 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -34,19 +41,30 @@ import yaml
 
 from torchrl_suas.analysis.figures import figure_strongest
 from torchrl_suas.analysis.stats import seeds_needed
-from torchrl_suas.analysis.tables import improvements, pool_seeds, ratios, read_episodes_csv, read_results_csv
+from torchrl_suas.analysis.tables import (improvements, pool_seeds, ratios, read_episodes_csv, read_results_csv,
+                                          strongest_rows)
 from torchrl_suas.evaluation.suite import SUITES
 
 
 def _f(x, digits: int = 2) -> str:
-    return "n/a" if x in ("", "nan", None) else f"{float(x):.{digits}f}"
+    return "n/a" if x in ("", "nan", None) or math.isnan(float(x)) else f"{float(x):.{digits}f}"
 
 
-def _seed_files(folders: list[Path], name: str, seeds=None) -> dict[int, list[Path]]:
+def _seed_files(folders: list[Path], name: str, seeds=None, pooled=()) -> dict[int, list[Path]]:
     """``{training seed: [seed<k>/eval/<name> of each folder that has it]}`` for every sweep the first
-    folder finished (of ``seeds`` only, when given), in seed order."""
-    found = {int(path.parent.parent.name[4:]): [path] for path in folders[0].glob(f"seed*/eval/{name}")}
-    found = {k: v for k, v in found.items() if seeds is None or k in seeds}
+    folder and each of ``pooled`` finished (of ``seeds`` only, when given), in seed order; the further
+    ``folders`` add their sweeps of those seeds. Exit 2, naming both files, when two of the first folder
+    and ``pooled`` hold the same training seed."""
+    found = {}
+    for root in (folders[0], *pooled):
+        for path in sorted(root.glob(f"seed*/eval/{name}")):
+            seed = int(path.parent.parent.name[4:])
+            if seed in found:
+                print(f"{path}: training seed {seed} is also in {found[seed][0]} (pool each seed from one folder)",
+                      file=sys.stderr)
+                sys.exit(2)
+            if seeds is None or seed in seeds:
+                found[seed] = [path]
     for folder in folders[1:]:
         for seed, paths in found.items():
             extra = folder / f"seed{seed}" / "eval" / name
@@ -79,24 +97,57 @@ def _joined(paths: list[Path], read) -> list[dict]:
     return rows
 
 
-def per_seed_sweeps(folders: list[Path], seeds=None) -> dict:
+def _episodes(path: Path) -> int:
+    """The ``episodes`` per cell of the sweep whose ``episodes.csv`` is ``path`` (its ``config.yaml``)."""
+    return int(yaml.safe_load((path.parent / "config.yaml").read_text())["episodes"])
+
+
+def per_seed_sweeps(folders: list[Path], seeds=None, pooled=(), episodes: int | None = None) -> dict:
     """``{training seed: (episode rows, summary rows)}`` of every finished ``seed<k>/eval`` sweep (of
-    ``seeds`` only, when given)."""
-    found = _seed_files(folders, "episodes.csv", seeds)
+    ``seeds`` only, when given; ``pooled``: further folders of other training seeds, as in
+    :func:`_seed_files`). With ``episodes``, only the first ``episodes`` of every cell, and no
+    ``completed_fraction`` in the summary rows (theirs is over all episodes). Exit 2, naming the file,
+    for a sweep shorter than ``episodes``, or without it for sweeps of different lengths."""
+    found = _seed_files(folders, "episodes.csv", seeds, pooled)
     for paths in found.values():
         check_same_traffic(paths)
-    return {seed: (_joined(paths, read_episodes_csv), _joined([p.parent / "summary.csv" for p in paths], read_results_csv))
-            for seed, paths in found.items()}
+    lengths = {seed: _episodes(paths[0]) for seed, paths in found.items()}
+    for seed, n in lengths.items():
+        if episodes is None and n != next(iter(lengths.values())):
+            first = next(iter(found.values()))[0]
+            print(f"{found[seed][0].parent / 'config.yaml'}: episodes = {n}, but {first.parent / 'config.yaml'} "
+                  f"has {_episodes(first)} (pass --episodes to pool the first episodes of each)", file=sys.stderr)
+            sys.exit(2)
+        if episodes is not None and n < episodes:
+            print(f"{found[seed][0].parent / 'config.yaml'}: episodes = {n}, fewer than --episodes {episodes}",
+                  file=sys.stderr)
+            sys.exit(2)
+    out = {}
+    for seed, paths in found.items():
+        rows = _joined(paths, read_episodes_csv)
+        summary = _joined([p.parent / "summary.csv" for p in paths], read_results_csv)
+        if episodes is not None:
+            rows = [r for r in rows if r["episode"] < episodes]
+            summary = [dict(s, completed_fraction=math.nan) for s in summary]
+        out[seed] = (rows, summary)
+    return out
 
 
-def seed_means(folders: list[Path], seeds=None) -> dict:
+def seed_means(folders: list[Path], seeds=None, pooled=(), episodes: int | None = None) -> dict:
     """``{(policy, mode): {R: {training seed: its strongest-attack mean NMAC events per episode}}}``, in
-    seed order (``seed<k>/eval/strongest.csv``)."""
-    rows = {}
-    for seed, paths in _seed_files(folders, "strongest.csv", seeds).items():
-        for r in _joined(paths, read_results_csv):
-            rows.setdefault((r["policy"], r["action_mode"]), {}).setdefault(float(r["R"]), {})[seed] = float(r["nmac_events"])
-    return rows
+    seed order: ``seed<k>/eval/strongest.csv``, or with ``episodes`` the strongest attack of the first
+    ``episodes`` of every cell (:func:`per_seed_sweeps`)."""
+    if episodes is None:
+        tables = {seed: _joined(paths, read_results_csv)
+                  for seed, paths in _seed_files(folders, "strongest.csv", seeds, pooled).items()}
+    else:
+        tables = {seed: strongest_rows([dict(r, train_seed=seed) for r in rows], list(SUITES["strongest"]))[0]
+                  for seed, (rows, _) in per_seed_sweeps(folders, seeds, pooled, episodes).items()}
+    means = {}
+    for seed, rows in tables.items():
+        for r in rows:
+            means.setdefault((r["policy"], r["action_mode"]), {}).setdefault(float(r["R"]), {})[seed] = float(r["nmac_events"])
+    return means
 
 
 def per_seed_table(means: dict, rs=(0.0, 0.35, 0.95)) -> str:
@@ -168,13 +219,13 @@ def ratio_table(strongest_rows: list[dict], r: float = 0.95) -> str:
 
 
 def _pooled(folders: list[Path], policy: str, references=("nominal", "robust", "neither"),
-            seeds=None) -> tuple[dict, dict, list[dict]]:
+            seeds=None, pooled=(), episodes: int | None = None) -> tuple[dict, dict, list[dict]]:
     """(policy, R, mode) -> the strongest attack's cell pooled over the finished seeds (what the run's
     ``results_all.csv`` holds once every seed is done: the bootstraps are seeded), (reference, R,
     mode) -> P(``policy`` has fewer NMAC events than ``reference``) [CI] under each cell's strongest
     attack, for each of ``references``, and the strongest attack's episode rows."""
-    _, cells, episodes = pool_seeds(per_seed_sweeps(folders, seeds), list(SUITES["strongest"]))
-    strongest = [r for r in episodes if r["attack"] == "strongest"]
+    _, cells, rows = pool_seeds(per_seed_sweeps(folders, seeds, pooled, episodes), list(SUITES["strongest"]))
+    strongest = [r for r in rows if r["attack"] == "strongest"]
     better = {(reference, float(p["R"]), p["action_mode"]): p for reference in references
               if reference != policy for p in improvements(strongest, reference=reference) if p["policy"] == policy}
     cells = {(r["policy"], float(r["R"]), r["action_mode"]): r for r in cells if r["attack"] == "strongest"}
@@ -183,7 +234,8 @@ def _pooled(folders: list[Path], policy: str, references=("nominal", "robust", "
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("folder", type=Path)
+    parser.add_argument("folder", type=Path, nargs="+",
+                        help="run folders whose training seeds are pooled (each seed in one of them)")
     parser.add_argument("--add", type=Path, action="append", default=[],
                         help="another run folder of the same traffic whose further policies join the tables")
     parser.add_argument("--vs", action="append", default=[], metavar="LABEL",
@@ -191,6 +243,8 @@ def main() -> None:
     parser.add_argument("--label", default="")
     parser.add_argument("--robust", default="robust", help="the policy label the targets are checked for")
     parser.add_argument("--seeds", type=int, nargs="+", metavar="K", help="pool only these training seeds")
+    parser.add_argument("--episodes", type=int, metavar="N",
+                        help="pool only the first N episodes of every cell (sweeps of different lengths)")
     parser.add_argument("--per-seed", action="store_true", help="also print each training seed's strongest-attack means")
     parser.add_argument("--power", type=float, metavar="DELTA",
                         help="also print, at R = 0.95, the spread of each policy's per-seed means and the training "
@@ -201,10 +255,12 @@ def main() -> None:
     args = parser.parse_args()
     if args.power is not None and not args.power > 0:
         parser.error(f"--power: {args.power} (expected a difference > 0, in NMAC events per episode)")
+    if args.episodes is not None and not args.episodes > 0:
+        parser.error(f"--episodes: {args.episodes} (expected a number of episodes > 0)")
     robust = args.robust
-    folders = [args.folder, *args.add]
+    folders, pooled = [args.folder[0], *args.add], args.folder[1:]
     candidates = ("nominal", "robust", "neither", *args.vs)
-    cells, better, strongest = _pooled(folders, robust, candidates, args.seeds)
+    cells, better, strongest = _pooled(folders, robust, candidates, args.seeds, pooled, args.episodes)
     if args.figure:
         figure_strongest(list(cells.values()), args.figure,
                          policies=("nominal", "robust", robust, "neither", *args.vs))
@@ -228,7 +284,7 @@ def main() -> None:
                   f"| {_f(s['nmac_events_mean'])} [{_f(s['nmac_events_ci_lo'])}, {_f(s['nmac_events_ci_hi'])}] "
                   f"| {_f(g['mean_delay_mean'], 0)} / {_f(s['mean_delay_mean'], 0)} "
                   f"| {_f(g['completed_fraction'])} / {_f(s['completed_fraction'])} |")
-    means = seed_means(folders, args.seeds) if args.per_seed or args.power is not None else {}
+    means = seed_means(folders, args.seeds, pooled, args.episodes) if args.per_seed or args.power is not None else {}
     if args.per_seed:
         print("\nMean NMAC events per episode under the strongest attack, one value per training seed\n")
         print(per_seed_table(means))
@@ -273,8 +329,10 @@ def main() -> None:
         c = cells.get((robust, 0.0, mode))
         if c is not None:
             ok = float(c["mean_delay_mean"]) <= 60 and float(c["completed_fraction"]) >= 0.9
+            known = not math.isnan(float(c["completed_fraction"]))
             print(f"| delay <= 60 s and completed >= 0.90 of no control at R = 0 | {mode} | "
-                  f"{_f(c['mean_delay_mean'], 0)} s, {_f(c['completed_fraction'])} | {'yes' if ok else 'no'} |")
+                  f"{_f(c['mean_delay_mean'], 0)} s, {_f(c['completed_fraction'])} | "
+                  f"{('yes' if ok else 'no') if known else 'n/a'} |")
     for r in rs:
         g, s = cells.get((robust, r, "greedy")), cells.get((robust, r, "sampled"))
         if g is not None and s is not None:
