@@ -97,11 +97,6 @@ def _joined(paths: list[Path], read) -> list[dict]:
     return rows
 
 
-def _episodes(path: Path) -> int:
-    """The ``episodes`` per cell of the sweep whose ``episodes.csv`` is ``path`` (its ``config.yaml``)."""
-    return int(yaml.safe_load((path.parent / "config.yaml").read_text())["episodes"])
-
-
 def per_seed_sweeps(folders: list[Path], seeds=None, pooled=(), episodes: int | None = None) -> dict:
     """``{training seed: (episode rows, summary rows)}`` of every finished ``seed<k>/eval`` sweep (of
     ``seeds`` only, when given; ``pooled``: further folders of other training seeds, as in
@@ -111,16 +106,16 @@ def per_seed_sweeps(folders: list[Path], seeds=None, pooled=(), episodes: int | 
     found = _seed_files(folders, "episodes.csv", seeds, pooled)
     for paths in found.values():
         check_same_traffic(paths)
-    lengths = {seed: _episodes(paths[0]) for seed, paths in found.items()}
+    configs = {seed: paths[0].parent / "config.yaml" for seed, paths in found.items()}
+    lengths = {seed: int(yaml.safe_load(config.read_text())["episodes"]) for seed, config in configs.items()}
+    first = next(iter(lengths), None)
     for seed, n in lengths.items():
-        if episodes is None and n != next(iter(lengths.values())):
-            first = next(iter(found.values()))[0]
-            print(f"{found[seed][0].parent / 'config.yaml'}: episodes = {n}, but {first.parent / 'config.yaml'} "
-                  f"has {_episodes(first)} (pass --episodes to pool the first episodes of each)", file=sys.stderr)
+        if episodes is None and n != lengths[first]:
+            print(f"{configs[seed]}: episodes = {n}, but {configs[first]} has {lengths[first]} "
+                  "(pass --episodes to pool the first episodes of each)", file=sys.stderr)
             sys.exit(2)
         if episodes is not None and n < episodes:
-            print(f"{found[seed][0].parent / 'config.yaml'}: episodes = {n}, fewer than --episodes {episodes}",
-                  file=sys.stderr)
+            print(f"{configs[seed]}: episodes = {n}, fewer than --episodes {episodes}", file=sys.stderr)
             sys.exit(2)
     out = {}
     for seed, paths in found.items():
@@ -205,12 +200,12 @@ def paired_power_table(means: dict, policy: str, references, delta: float, r: fl
     return "\n".join(lines)
 
 
-def ratio_table(strongest_rows: list[dict], r: float = 0.95) -> str:
+def ratio_table(episode_rows: list[dict], r: float = 0.95) -> str:
     """Markdown: per policy and mode, IQM NMAC events at ``r`` over nominal's (issue 13's ratio target),
     with its 95% CI (nested bootstrap, the seeds of both drawn together: :func:`~torchrl_suas.analysis.
     stats.iqm_ratio`), from the strongest-attack episode rows."""
     lines = ["| policy | greedy ratio [CI] | sampled ratio [CI] |", "|---|---|---|"]
-    found = {(x["policy"], x["action_mode"]): x for x in ratios([e for e in strongest_rows if float(e["R"]) == r])}
+    found = {(x["policy"], x["action_mode"]): x for x in ratios([e for e in episode_rows if float(e["R"]) == r])}
     for policy in dict.fromkeys(p for p, _ in found):
         cells = [found.get((policy, mode)) for mode in ("greedy", "sampled")]
         lines.append(f"| {policy} | " + " | ".join(
