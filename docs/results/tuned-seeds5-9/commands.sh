@@ -24,7 +24,7 @@ for K in 5 6 7 8 9; do
 done
 # (copied into seed<K>/eval: config.yaml, episodes.csv, improvement.csv, strongest.csv, summary.csv)
 
-# the tables of report-tuned.md, "The tuned preset on more training seeds":
+# the tables of report-tuned.md, "More training seeds for the tuned preset" (seeds 5-8 so far):
 # (1) the new seeds alone, a replication of the five-seed study on new seeds
 python tools/headline.py docs/results/tuned-seeds5-9 --vs neither --per-seed --power 1
 # (2) seeds 0-4 on the first 50 episodes of each cell, to compare like with like
