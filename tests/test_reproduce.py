@@ -207,7 +207,7 @@ def test_reproduce_from_the_shipped_policies_of_two_seeds(tmp_path):
     from torchrl_suas.experiments.reproduction import shipped_seeds
 
     assert shipped_seeds() == [0, 1, 2, 3, 4]  # the paper preset's seeds with all five policies shipped
-    assert shipped_seeds("tuned") == [0, 1, 2, 3, 4]
+    assert shipped_seeds("tuned") == list(range(10))  # seeds 5-9: docs/results/tuned-seeds5-9
     assert shipped_seeds("tuned_x4_d005") == [0, 1, 2, 3, 4]
     cfg = parse_config(ReproduceConfig, ["preset=quick", "pretrained=true", "seeds=[0,1]", f"run_dir={tmp_path}",
                                          "progress=false", "episodes=1", "corruption_probs=[0]", "variants=[]"])
