@@ -23,8 +23,10 @@ for K in 5 6 7 8 9; do
     eval_seed=$((20000 + 1000 * K)) workers=1 threads=1 progress=false run_dir=seed$K/eval
 done
 # (copied into seed<K>/eval: config.yaml, episodes.csv, improvement.csv, strongest.csv, summary.csv)
+# Seed 9's sweep was stopped part-way and continued with `resume=seed9/eval workers=2` (a resumed sweep
+# gives the episodes of an uninterrupted one: tests/test_evaluate.py).
 
-# the tables of report-tuned.md, "More training seeds for the tuned preset" (seeds 5-8 so far):
+# the tables of report-tuned.md, "More training seeds for the tuned preset":
 # (1) the new seeds alone, a replication of the five-seed study on new seeds
 python tools/headline.py docs/results/tuned-seeds5-9 --vs neither --per-seed --power 1
 # (2) seeds 0-4 on the first 50 episodes of each cell, to compare like with like
