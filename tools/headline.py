@@ -76,8 +76,9 @@ def _seed_files(folders: list[Path], name: str, seeds=None, pooled=()) -> dict[i
 SAME_TRAFFIC = ("eval_seed", "episodes", "corruption_probs", "max_batch", "simulator", "env", "attacks", "action_modes")
 
 
-def check_same_traffic(paths: list[Path]) -> None:
-    """Exit 2, naming the file and the key, when a joined sweep's ``config.yaml`` differs from the first's."""
+def check_same_traffic(paths: list[Path]) -> dict:
+    """Exit 2, naming the file and the key, when a joined sweep's ``config.yaml`` differs from the first's;
+    returns the first's."""
     first = yaml.safe_load((paths[0].parent / "config.yaml").read_text())
     for path in paths[1:]:
         other = yaml.safe_load((path.parent / "config.yaml").read_text())
@@ -86,6 +87,7 @@ def check_same_traffic(paths: list[Path]) -> None:
                 print(f"{path.parent / 'config.yaml'}: {key} = {other.get(key)!r}, but "
                       f"{paths[0].parent / 'config.yaml'} has {first.get(key)!r} (not the same traffic)", file=sys.stderr)
                 sys.exit(2)
+    return first
 
 
 def _joined(paths: list[Path], read) -> list[dict]:
@@ -104,10 +106,8 @@ def per_seed_sweeps(folders: list[Path], seeds=None, pooled=(), episodes: int | 
     ``completed_fraction`` in the summary rows (theirs is over all episodes). Exit 2, naming the file,
     for a sweep shorter than ``episodes``, or without it for sweeps of different lengths."""
     found = _seed_files(folders, "episodes.csv", seeds, pooled)
-    for paths in found.values():
-        check_same_traffic(paths)
+    lengths = {seed: int(check_same_traffic(paths)["episodes"]) for seed, paths in found.items()}
     configs = {seed: paths[0].parent / "config.yaml" for seed, paths in found.items()}
-    lengths = {seed: int(yaml.safe_load(config.read_text())["episodes"]) for seed, config in configs.items()}
     first = next(iter(lengths), None)
     for seed, n in lengths.items():
         if episodes is None and n != lengths[first]:
