@@ -62,4 +62,4 @@ python tools/headline.py $D/tuned-seeds5-9 --add $D/warm-d005-sel-seeds5-9 --add
 # (6) when in training, on validation traffic (16 episodes per cell, the two first-order attacks), ten seeds
 python tools/pooled_pairs.py --pair warm_d005_sel=$D/robust-warm-d005-sel-strongest-100,$D/warm-d005-sel-seeds5-9/selection/wv \
   neither_warm_d005_sel=$D/neither-warm-d005-sel-strongest-100,$D/warm-d005-sel-seeds5-9/selection/nv \
-  --checkpoints 20 30 40 50 60 70 80 final --figure $D/warm-d005-sel-seeds5-9/fig_checkpoints_validation.png
+  --checkpoints 20 30 40 50 60 70 final --figure $D/warm-d005-sel-seeds5-9/fig_checkpoints_validation.png
