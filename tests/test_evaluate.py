@@ -352,6 +352,24 @@ def test_pooled_pairs_by_hand(tmp_path, capsys):
     assert exit_.value.code == 2 and "eval_seed = 99" in capsys.readouterr().err
 
 
+def test_pooled_pairs_folder_label_by_hand(tmp_path, capsys):
+    """``tools/pooled_pairs.py`` with ``FOLDER@ITS_LABEL``: a (1, 3) against B's d (4, 6), named b in the
+    tables: differences -3, -3, pooled -3.00, treated 2.00, control 5.00, both cells lower. An empty
+    label after ``@``, or one with ``--checkpoints``, is refused with exit 2."""
+    _strongest_sweeps(tmp_path, {"A": {"a": (1.0, 3.0)}, "B": {"c": (4.0, 4.0), "d": (4.0, 6.0)}})
+    tool = load_tool("pooled_pairs")
+    a, b = tmp_path / "A", tmp_path / "B"
+    tool.main(["--pair", f"a={a}", f"b={b}@d"])
+    out = capsys.readouterr().out.splitlines()
+    assert "| R | mode | a - b |" in out[2]
+    cells = [c.strip() for c in out[-1].strip("|").split("|")]
+    assert cells[:5] == ["0.95", "greedy", "-3.00", "2.00", "5.00"] and cells[-1] == "1.00"
+    for bad, extra in ((f"b={b}@", []), (f"b={b}@d", ["--checkpoints", "final"])):
+        with pytest.raises(SystemExit) as exit_:
+            tool.main(["--pair", f"a={a}", bad, *extra])
+        assert exit_.value.code == 2 and capsys.readouterr().err.startswith("pooled_pairs.py: --pair")
+
+
 def test_pooled_pairs_checkpoints_by_hand(tmp_path, capsys):
     """``tools/pooled_pairs.py --checkpoints``: one pair of ``select_checkpoint.py`` sweeps, two seeds, the
     treated run's checkpoints 10 and 25 (its last) with 1, 2 and 3, 5 NMAC events (seeds 0, 1) against
@@ -390,6 +408,54 @@ def test_pooled_pairs_checkpoints_by_hand(tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_:
         tool.main(pair + ["--figure", str(tmp_path / "other.png")])
     assert exit_.value.code == 2 and "--figure: needs --checkpoints" in capsys.readouterr().err
+
+
+def _hand_sweeps(root, nmac: dict, episodes: int = 4) -> None:
+    """``root/seed<k>/eval/{config.yaml,episodes.csv,summary.csv}`` for training seeds 0 and 1, one attack:
+    ``nmac[policy][R]`` NMAC events in every episode and mode, 10 s of delay, 20 completed flights, and
+    0.95 of no control's flights."""
+    header = "policy,train_seed,R,action_mode,attack,episode,nmac_events,min_separation,nmac_time,completed_flights," \
+             "mean_delay,los_events,mean_flight_time,spawned,deferrals\n"
+    for seed in (0, 1):
+        folder = root / f"seed{seed}" / "eval"
+        folder.mkdir(parents=True)
+        (folder / "config.yaml").write_text(f"eval_seed: {20000 + 1000 * seed}\nepisodes: {episodes}\n")
+        rows, summary = header, "policy,R,action_mode,attack,completed_fraction\n"
+        for policy, by_r in nmac.items():
+            for r, n in by_r.items():
+                for mode in ("greedy", "sampled"):
+                    rows += "".join(f"{policy},{seed},{r},{mode},first_order@teacher,{e},{n},100,0,20,10,0,400,22,0\n"
+                                    for e in range(episodes))
+                    summary += "".join(f"{policy},{r},{mode},{a},0.95\n" for a in ("first_order@teacher", "strongest"))
+        (folder / "episodes.csv").write_text(rows)
+        (folder / "summary.csv").write_text(summary)
+
+
+def test_scoreboard_row_by_hand(tmp_path, capsys):
+    """``tools/scoreboard.py``: over two seeds, robust has 1 NMAC event per episode at R = 0.95 against
+    nominal's 3 (ratio 1/3 with a degenerate CI, P(< nominal) 1) and 0 against neither's 1 at R = 0.5
+    (P(< neither) 1); it has none at R = 0, the only low-R cell of these sweeps (2 of 2 found), flies
+    10 s late with 0.95 of no control's flights, and greedy and sampled agree at every R. An unknown
+    key, or a folder that is not there, is refused with exit 2 naming it."""
+    _hand_sweeps(tmp_path / "teachers", {"nominal": {0.0: 0, 0.5: 1, 0.95: 3}})
+    _hand_sweeps(tmp_path / "stage", {"robust": {0.0: 0, 0.5: 0, 0.95: 1}, "neither": {0.0: 0, 0.5: 1, 0.95: 2}})
+    spec = tmp_path / "board.yaml"
+    spec.write_text("stages:\n  - {policy: robust, control: neither, seeds: [teachers], add: [stage], note: hand}\n")
+    tool = load_tool("scoreboard")
+    tool.main([str(spec)])
+    out = capsys.readouterr().out.splitlines()
+    assert len(out) == 3 and out[0].count(" | ") == out[2].count(" | ") == 13
+    assert [c.strip() for c in out[2].strip("|").split("|")] == [
+        "robust", "hand", "2 (0-1)", "4", "1.00 / 1.00", "0.33 [0.33, 0.33] / 0.33 [0.33, 0.33]", "2 of 2 found",
+        "neither", "1.00 [1.00, 1.00] / 1.00 [1.00, 1.00]", "1.00 [1.00, 1.00] / 1.00 [1.00, 1.00]",
+        "1.00 [1.00, 1.00] / 1.00 [1.00, 1.00]", "10 / 10", "0.95 / 0.95", "0, 0.5, 0.95"]
+    for text, message in (("stages:\n  - {policy: robust, seeds: [teachers], colour: red}\n", "stages[0]: unknown key"),
+                          ("stages:\n  - {policy: robust, seeds: [nowhere]}\n", "stages[0].seeds: "),
+                          ("stages:\n  - {policy: robust, seeds: [teachers], episodes: 0}\n", "stages[0].episodes: 0")):
+        spec.write_text(text)
+        with pytest.raises(SystemExit) as exit_:
+            tool.main([str(spec)])
+        assert exit_.value.code == 2 and message in capsys.readouterr().err
 
 
 def test_headline_ratio_table_by_hand():

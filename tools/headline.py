@@ -227,6 +227,51 @@ def _pooled(folders: list[Path], policy: str, references=("nominal", "robust", "
     return cells, better, strongest
 
 
+def targets(cells: dict, better: dict, robust: str, rs, control: str = "neither") -> list[dict]:
+    """Issue 13's targets for ``robust``, from :func:`_pooled`'s ``cells`` and ``better`` (with ``control``
+    among its references): one ``{"kind", "target", "R", "mode", "measured", "met"}`` per target and cell
+    found, ``kind`` one of ``low_r`` (IQM <= 0.1 and upper CI <= 0.2 at R <= 0.35), ``ratio`` (IQM <=
+    1/3 of nominal's at R = 0.95), ``control`` (P(< control) >= 0.75 at R >= 0.5), ``efficiency`` (delay
+    <= 60 s and completed >= 0.90 of no control at R = 0; ``met`` None without completed flights) and
+    ``decisive`` (greedy and sampled means within each other's CI)."""
+    out = []
+
+    def add(kind, target, r, mode, measured, met):
+        out.append({"kind": kind, "target": target, "R": r, "mode": mode, "measured": measured, "met": met})
+
+    for mode in ("greedy", "sampled"):
+        for r in (0.0, 0.15, 0.35):
+            c = cells.get((robust, r, mode))
+            if c is not None:
+                ok = float(c["nmac_events_iqm"]) <= 0.1 and float(c["nmac_events_iqm_hi"]) <= 0.2
+                add("low_r", f"{robust} IQM <= 0.1, upper CI <= 0.2 at R = {r:g}", r, mode,
+                    f"{_f(c['nmac_events_iqm'])} [{_f(c['nmac_events_iqm_lo'])}, {_f(c['nmac_events_iqm_hi'])}]", ok)
+        rob, nom = cells.get((robust, 0.95, mode)), cells.get(("nominal", 0.95, mode))
+        if rob is not None and nom is not None:
+            ratio = float(rob["nmac_events_iqm"]) / max(float(nom["nmac_events_iqm"]), 1e-9)
+            add("ratio", f"{robust} IQM <= 1/3 of nominal's at R = 0.95", 0.95, mode,
+                f"{ratio:.2f} ({_f(rob['nmac_events_iqm'])} / {_f(nom['nmac_events_iqm'])})", ratio <= 1 / 3)
+        for r in [r for r in rs if r >= 0.5]:
+            imp = better.get((control, r, mode))
+            if imp is not None:
+                add("control", f"P({robust} < {control}) >= 0.75 at R = {r:g}", r, mode,
+                    f"{imp['p']:.2f} [{imp['p_lo']:.2f}, {imp['p_hi']:.2f}]", imp["p"] >= 0.75)
+        c = cells.get((robust, 0.0, mode))
+        if c is not None:
+            ok = float(c["mean_delay_mean"]) <= 60 and float(c["completed_fraction"]) >= 0.9
+            known = not math.isnan(float(c["completed_fraction"]))
+            add("efficiency", "delay <= 60 s and completed >= 0.90 of no control at R = 0", 0.0, mode,
+                f"{_f(c['mean_delay_mean'], 0)} s, {_f(c['completed_fraction'])}", ok if known else None)
+    for r in rs:
+        g, s = cells.get((robust, r, "greedy")), cells.get((robust, r, "sampled"))
+        if g is not None and s is not None:
+            overlap = float(g["nmac_events_ci_lo"]) <= float(s["nmac_events_mean"]) <= float(g["nmac_events_ci_hi"]) \
+                and float(s["nmac_events_ci_lo"]) <= float(g["nmac_events_mean"]) <= float(s["nmac_events_ci_hi"])
+            add("decisive", f"decisiveness: greedy and sampled means within each other's CI at R = {r:g}", r, "both",
+                f"{_f(g['nmac_events_mean'])} / {_f(s['nmac_events_mean'])}", overlap)
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("folder", type=Path, nargs="+",
@@ -304,38 +349,8 @@ def main() -> None:
                 print(f"| {r:g} | {mode} | " + " | ".join(
                     "n/a" if p is None else f"{p['p']:.2f} [{p['p_lo']:.2f}, {p['p_hi']:.2f}]" for p in found) + " |")
     print("\n| target (issue 13) | mode | measured | met |\n|---|---|---|---|")
-    for mode in ("greedy", "sampled"):
-        for r in (0.0, 0.15, 0.35):
-            c = cells.get((robust, r, mode))
-            if c is not None:
-                ok = float(c["nmac_events_iqm"]) <= 0.1 and float(c["nmac_events_iqm_hi"]) <= 0.2
-                print(f"| {robust} IQM <= 0.1, upper CI <= 0.2 at R = {r:g} | {mode} | {_f(c['nmac_events_iqm'])} "
-                      f"[{_f(c['nmac_events_iqm_lo'])}, {_f(c['nmac_events_iqm_hi'])}] | {'yes' if ok else 'no'} |")
-        rob, nom = cells.get((robust, 0.95, mode)), cells.get(("nominal", 0.95, mode))
-        if rob is not None and nom is not None:
-            ratio = float(rob["nmac_events_iqm"]) / max(float(nom["nmac_events_iqm"]), 1e-9)
-            print(f"| {robust} IQM <= 1/3 of nominal's at R = 0.95 | {mode} | {ratio:.2f} "
-                  f"({_f(rob['nmac_events_iqm'])} / {_f(nom['nmac_events_iqm'])}) | {'yes' if ratio <= 1 / 3 else 'no'} |")
-        for r in [r for r in rs if r >= 0.5]:
-            imp = better.get(("neither", r, mode))
-            if imp is not None:
-                print(f"| P({robust} < neither) >= 0.75 at R = {r:g} | {mode} | {imp['p']:.2f} "
-                      f"[{imp['p_lo']:.2f}, {imp['p_hi']:.2f}] | {'yes' if imp['p'] >= 0.75 else 'no'} |")
-        c = cells.get((robust, 0.0, mode))
-        if c is not None:
-            ok = float(c["mean_delay_mean"]) <= 60 and float(c["completed_fraction"]) >= 0.9
-            known = not math.isnan(float(c["completed_fraction"]))
-            print(f"| delay <= 60 s and completed >= 0.90 of no control at R = 0 | {mode} | "
-                  f"{_f(c['mean_delay_mean'], 0)} s, {_f(c['completed_fraction'])} | "
-                  f"{('yes' if ok else 'no') if known else 'n/a'} |")
-    for r in rs:
-        g, s = cells.get((robust, r, "greedy")), cells.get((robust, r, "sampled"))
-        if g is not None and s is not None:
-            overlap = float(g["nmac_events_ci_lo"]) <= float(s["nmac_events_mean"]) <= float(g["nmac_events_ci_hi"]) \
-                and float(s["nmac_events_ci_lo"]) <= float(g["nmac_events_mean"]) <= float(s["nmac_events_ci_hi"])
-            print(f"| decisiveness: greedy and sampled means within each other's CI at R = {r:g} | both | "
-                  f"{_f(g['nmac_events_mean'])} / {_f(s['nmac_events_mean'])} | {'yes' if overlap else 'no'} |")
-
+    for t in targets(cells, better, robust, rs):
+        print(f"| {t['target']} | {t['mode']} | {t['measured']} | {'n/a' if t['met'] is None else 'yes' if t['met'] else 'no'} |")
 
 if __name__ == "__main__":
     main()

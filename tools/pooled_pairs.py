@@ -1,6 +1,6 @@
 """Pool matched pairs of procedures: the mean difference of per-seed NMAC under the strongest attack.
 
-    python tools/pooled_pairs.py --pair LABEL=FOLDER[,FOLDER...] LABEL=FOLDER[,FOLDER...] [--pair ...] [--reps 2000] [--flips 200000] [--leave-one-out R]
+    python tools/pooled_pairs.py --pair LABEL=FOLDER[@ITS_LABEL][,...] LABEL=FOLDER[@ITS_LABEL][,...] [--pair ...] [--reps 2000] [--flips 200000] [--leave-one-out R]
         [--checkpoints ITERATION [ITERATION ...] [--sweep validation] [--figure F]]
 
 Each ``--pair`` names a treated and a control procedure (e.g. a phase-2 stage and its control
@@ -15,6 +15,9 @@ of the sign-flip test (:func:`torchrl_suas.analysis.stats.pooled_difference`), a
 pooled difference at ``R`` with each pair left out in turn: whether one pair carries the result.
 Five seeds of one pair detect only large differences (``report-tuned.md``, "What five seeds can
 tell apart"); pooling asks whether the treatment helps on average over the procedures tried.
+A folder whose sweeps name the procedure otherwise is ``FOLDER@ITS_LABEL`` (e.g. the same runs' last
+checkpoints, labelled ``warm_d005_last`` in one folder and ``warm_d005`` in another); the tables keep
+``LABEL``.
 
 ``--checkpoints 20 50 final`` pools the checkpoint sweeps of ``tools/select_checkpoint.py`` instead, at
 those training iterations (``final``: each run's last checkpoint): each folder is a set of
@@ -44,24 +47,27 @@ def _fail(message: str) -> None:
     sys.exit(2)
 
 
-def _side(arg: str) -> tuple[str, list[Path]]:
+def _side(arg: str) -> tuple[str, list[tuple[Path, str]]]:
+    """``LABEL=FOLDER[@ITS_LABEL][,...]`` -> ``(LABEL, [(folder, the label of its sweeps)])``."""
     label, sep, folders = arg.partition("=")
-    paths = [Path(f) for f in folders.split(",") if f]
-    if not sep or not label or not paths:
-        _fail(f"--pair: {arg!r} is not LABEL=FOLDER[,FOLDER...]")
-    for path in paths:
-        if not path.is_dir():
+    entries = [f.rpartition("@")[::2] if "@" in f else (f, label) for f in folders.split(",") if f]
+    if not sep or not label or not entries or not all(own for _, own in entries):
+        _fail(f"--pair: {arg!r} is not LABEL=FOLDER[@ITS_LABEL][,FOLDER...]")
+    for path, _ in entries:
+        if not Path(path).is_dir():
             _fail(f"--pair: {path} is not a folder")
-    return label, paths
+    return label, [(Path(path), own) for path, own in entries]
 
 
-def per_seed_means(label: str, folders: list[Path]) -> tuple[dict, dict]:
+def per_seed_means(label: str, folders: list[Path | tuple[Path, str]]) -> tuple[dict, dict]:
     """``({(seed, R, mode): mean NMAC events per episode}, {seed: its strongest.csv})`` of ``label``
-    in ``folders`` (:func:`headline.seed_means` of each folder)."""
+    in ``folders`` (:func:`headline.seed_means` of each folder; a ``(folder, own label)`` entry reads
+    that folder's rows of ``own label`` instead)."""
     means, files = {}, {}
-    for folder in folders:
+    for entry in folders:
+        folder, own = entry if isinstance(entry, tuple) else (entry, label)
         for (policy, mode), by_r in seed_means([folder]).items():
-            if policy != label:
+            if policy != own:
                 continue
             for r, by_seed in by_r.items():
                 for seed, value in by_seed.items():
@@ -71,7 +77,8 @@ def per_seed_means(label: str, folders: list[Path]) -> tuple[dict, dict]:
                     means[(seed, r, mode)] = value
                     files[seed] = folder / f"seed{seed}" / "eval" / "strongest.csv"
     if not means:
-        _fail(f"--pair: no strongest.csv row of policy {label!r} under {', '.join(map(str, folders))}")
+        _fail(f"--pair: no strongest.csv row of policy {label!r} under "
+              + ", ".join(f"{e[0]}@{e[1]}" if isinstance(e, tuple) else str(e) for e in folders))
     return means, files
 
 
@@ -159,7 +166,9 @@ def main(argv=None) -> None:
 
     def means_of(label, folders):
         if args.checkpoints:
-            return checkpoint_means(label, folders, args.sweep, points)
+            if any(own != label for _, own in folders):
+                _fail(f"--pair {label}: FOLDER@ITS_LABEL names test sweeps' policies; --checkpoints sweeps have none")
+            return checkpoint_means(label, [folder for folder, _ in folders], args.sweep, points)
         means, files = per_seed_means(label, folders)
         return {(s, None, r, m): v for (s, r, m), v in means.items()}, files
 
