@@ -21,6 +21,16 @@ stages:
      add: [robust-warm-d005-strongest-100, neither-warm-d005-strongest-100], note: "warm start, delay term"}
   - {policy: neither_warm_d005, seeds: [tuned-strongest-100], add: [neither-warm-d005-strongest-100],
      note: "warm start, delay term, no KL terms"}
+  - {policy: warm_d005, control: neither_warm_d005, seeds: [tuned-strongest-100, tuned-seeds5-9], episodes: 50,
+     add: [robust-warm-d005-strongest-100, neither-warm-d005-strongest-100, warm-d005-sel-seeds5-9/last],
+     note: "warm start, delay term, ten seeds (5-9: the selection runs' final checkpoints)"}
+  - {policy: neither_warm_d005, seeds: [tuned-strongest-100, tuned-seeds5-9], episodes: 50,
+     add: [neither-warm-d005-strongest-100, warm-d005-sel-seeds5-9/last],
+     note: "warm start, delay term, no KL terms, ten seeds"}
+  - {policy: warm_d005, control: neither_warm_d005, seeds: [tuned-seeds5-9], add: [warm-d005-sel-seeds5-9/last],
+     note: "warm start, delay term, seeds 5-9 only"}
+  - {policy: warm_d005_hr, seeds: [tuned-seeds5-9], add: [warm-d005-hr-seeds5-9],
+     note: "warm start, delay term, curriculum to R = 0.95, seeds 5-9"}
   - {policy: warm_d005_lin, seeds: [tuned-strongest-100], add: [robust-warm-d005-lin-strongest-100],
      note: "warm start, c_H annealed to 0"}
   - {policy: warm_d005_inv01, control: neither_warm_d005, seeds: [tuned-strongest-100],

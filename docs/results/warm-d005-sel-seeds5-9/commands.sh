@@ -27,15 +27,17 @@ for K in 5 6 7 8 9; do
     'action_modes=[greedy,sampled]' 'corruption_probs=[0,0.15,0.35,0.5,0.95]' episodes=50 \
     eval_seed=$((20000 + 1000 * K)) workers=1 threads=1 progress=false plot=false run_dir=seed$K/eval
   # 4. the same runs' final checkpoints under the same protocol, labelled as the procedure they are (the shipped
-  #    robust_warm_d005_tuned / neither_warm_d005_tuned of seeds 0-4 are other runs of the same configs). Run for
-  #    K = 5 only: the session's time ran out for the other four
-  [ $K = 5 ] && torchrl-suas evaluate "policies=[wv-seed$K/checkpoints/final.pt,nv-seed$K/checkpoints/final.pt]" \
+  #    robust_warm_d005_tuned / neither_warm_d005_tuned of seeds 0-4 are other runs of the same configs). K = 5 at
+  #    0bf8310, K = 6-9 at 219e316 (the same evaluation code; K = 6 and 7 finished with `evaluate resume=`). Where
+  #    the chosen checkpoint is the final one (the stage: seeds 6-9; the control: seeds 5 and 7) the final
+  #    checkpoint's rows equal the chosen one's in step 3, episode by episode: the sweep is deterministic
+  torchrl-suas evaluate "policies=[wv-seed$K/checkpoints/final.pt,nv-seed$K/checkpoints/final.pt]" \
     'labels=[warm_d005,neither_warm_d005]' teacher=nominal_tuned_seed$K attacks=strongest \
     'action_modes=[greedy,sampled]' 'corruption_probs=[0,0.15,0.35,0.5,0.95]' episodes=50 \
     eval_seed=$((20000 + 1000 * K)) workers=1 threads=1 progress=false plot=false run_dir=last/seed$K/eval
 done
 # The sweeps ran on the chosen checkpoints' files; the shipped names give the same sweep. Copied here:
-# seed<K>/eval/ (step 3), last/seed5/eval/ (step 4), selection/{wv,nv}/seed<K>/ (step 2: selection.md, selection.csv
+# seed<K>/eval/ (step 3), last/seed<K>/eval/ (step 4), selection/{wv,nv}/seed<K>/ (step 2: selection.md, selection.csv
 # and the validation sweep; `wv` is the stage with the KL terms, `nv` its neither control).
 
 D=docs/results
@@ -56,10 +58,19 @@ python tools/pooled_pairs.py --pair warm_d005_sel=$D/robust-warm-d005-sel-strong
   neither_warm_d005_sel=$D/neither-warm-d005-sel-strongest-100,$D/warm-d005-sel-seeds5-9
 python tools/pooled_pairs.py --pair warm_d005_sel=$D/robust-warm-d005-sel-strongest-100,$D/warm-d005-sel-seeds5-9 \
   nominal=$D/tuned-strongest-100,$D/tuned-seeds5-9
-# (5) seed 5's chosen checkpoints against the same runs' final ones
+# (5) seeds 5-9: the chosen checkpoints against the same runs' final ones
 python tools/headline.py $D/tuned-seeds5-9 --add $D/warm-d005-sel-seeds5-9 --add $D/warm-d005-sel-seeds5-9/last \
-  --seeds 5 --robust warm_d005_sel --vs warm_d005 --vs neither_warm_d005 --per-seed
+  --robust warm_d005_sel --vs warm_d005 --vs neither_warm_d005 --per-seed
 # (6) when in training, on validation traffic (16 episodes per cell, the two first-order attacks), ten seeds
 python tools/pooled_pairs.py --pair warm_d005_sel=$D/robust-warm-d005-sel-strongest-100,$D/warm-d005-sel-seeds5-9/selection/wv \
   neither_warm_d005_sel=$D/neither-warm-d005-sel-strongest-100,$D/warm-d005-sel-seeds5-9/selection/nv \
   --checkpoints 20 30 40 50 60 70 final --figure $D/warm-d005-sel-seeds5-9/fig_checkpoints_validation.png
+# (7) ten seeds, seed by seed: the chosen checkpoints against the same runs' final ones (seeds 0-4: the runs of
+#     robust-warm-d005-sel-strongest-100, whose final checkpoints are labelled warm_d005_last)
+python tools/pooled_pairs.py --pair warm_d005_sel=$D/robust-warm-d005-sel-strongest-100,$D/warm-d005-sel-seeds5-9 \
+  warm_d005_last=$D/robust-warm-d005-last-strongest-100,$D/warm-d005-sel-seeds5-9/last@warm_d005
+# (8) ten seeds, the KL-term test at the final checkpoint (seeds 0-4: the first training of the same configs,
+#     robust-warm-d005-strongest-100 and neither-warm-d005-strongest-100), seed by seed and pooled
+python tools/pooled_pairs.py --pair warm_d005=$D/robust-warm-d005-strongest-100,$D/warm-d005-sel-seeds5-9/last \
+  neither_warm_d005=$D/neither-warm-d005-strongest-100,$D/warm-d005-sel-seeds5-9/last
+python tools/scoreboard.py $D/scoreboard.yaml --only warm_d005 neither_warm_d005
