@@ -436,7 +436,7 @@ def test_scoreboard_row_by_hand(tmp_path, capsys):
     nominal's 3 (ratio 1/3 with a degenerate CI, P(< nominal) 1) and 0 against neither's 1 at R = 0.5
     (P(< neither) 1); it has none at R = 0, the only low-R cell of these sweeps (2 of 2 found), flies
     10 s late with 0.95 of no control's flights, and greedy and sampled agree at every R. An unknown
-    key, or a folder that is not there, is refused with exit 2 naming it."""
+    key, a folder that is not there or a number of episodes under 1 is refused with exit 2 naming it."""
     _hand_sweeps(tmp_path / "teachers", {"nominal": {0.0: 0, 0.5: 1, 0.95: 3}})
     _hand_sweeps(tmp_path / "stage", {"robust": {0.0: 0, 0.5: 0, 0.95: 1}, "neither": {0.0: 0, 0.5: 1, 0.95: 2}})
     spec = tmp_path / "board.yaml"

@@ -14,3 +14,16 @@ for K in 5 6 7 8 9; do
     eval_seed=$((20000 + 1000 * K)) workers=1 threads=1 progress=false plot=false run_dir=seed$K/eval
 done
 # Copied here: seed<K>/eval/ (config.yaml, episodes.csv, strongest.csv, summary.csv).
+
+D=docs/results
+# the tables of report-tuned.md, "The curriculum extended to R = 0.95": against the same configs' final checkpoints
+# on the paper's curriculum (warm-d005-sel-seeds5-9/last) and their selected ones, beside the teachers
+python tools/headline.py $D/tuned-seeds5-9 --add $D/warm-d005-hr-seeds5-9 --add $D/warm-d005-sel-seeds5-9/last \
+  --robust warm_d005_hr --vs warm_d005 --vs neither_warm_d005 --per-seed
+python tools/headline.py $D/tuned-seeds5-9 --add $D/warm-d005-hr-seeds5-9 --add $D/warm-d005-sel-seeds5-9 \
+  --robust warm_d005_hr --vs warm_d005_sel --vs neither_warm_d005_sel --per-seed --power 1
+# seed by seed
+python tools/pooled_pairs.py --pair warm_d005_hr=$D/warm-d005-hr-seeds5-9 warm_d005=$D/warm-d005-sel-seeds5-9/last
+python tools/pooled_pairs.py --pair warm_d005_hr=$D/warm-d005-hr-seeds5-9 warm_d005_sel=$D/warm-d005-sel-seeds5-9
+# its scoreboard rows
+python tools/scoreboard.py $D/scoreboard.yaml --only warm_d005_hr warm_d005
