@@ -13,7 +13,14 @@ for K in 5 6 7 8 9; do
     attacks=strongest 'action_modes=[greedy,sampled]' 'corruption_probs=[0,0.15,0.35,0.5,0.95]' episodes=50 \
     eval_seed=$((20000 + 1000 * K)) workers=1 threads=1 progress=false plot=false run_dir=seed$K/eval
 done
-# Copied here: seed<K>/eval/ (config.yaml, episodes.csv, strongest.csv, summary.csv).
+# Each run's checkpoints scored on validation traffic by the rule of warm-d005-sel-seeds5-9 (eval seeds 70000 + 1000 K,
+# 16 episodes at R = 0 and 0.95, the two first-order attacks); the chosen checkpoints were not taken to the test
+for K in 5 6 7 8 9; do
+  python tools/select_checkpoint.py --run hr-seed$K --teacher nominal_tuned_seed$K --eval-seed $((70000 + 1000 * K)) \
+    --episodes 16 --corruption-probs 0 0.95 --attacks '[first_order@teacher,first_order@policy_critic]' --out sel/hr-seed$K
+done
+# Copied here: seed<K>/eval/ (config.yaml, episodes.csv, strongest.csv, summary.csv) and selection/seed<K>/
+# (selection.md, selection.csv, validation/).
 
 D=docs/results
 # the tables of report-tuned.md, "The curriculum extended to R = 0.95": against the same configs' final checkpoints
@@ -27,3 +34,6 @@ python tools/pooled_pairs.py --pair warm_d005_hr=$D/warm-d005-hr-seeds5-9 warm_d
 python tools/pooled_pairs.py --pair warm_d005_hr=$D/warm-d005-hr-seeds5-9 warm_d005_sel=$D/warm-d005-sel-seeds5-9
 # its scoreboard rows
 python tools/scoreboard.py $D/scoreboard.yaml --only warm_d005_hr warm_d005
+# along training, on validation traffic: the extended curriculum's checkpoints against the paper curriculum's runs
+python tools/pooled_pairs.py --pair warm_d005_hr=$D/warm-d005-hr-seeds5-9/selection \
+  warm_d005=$D/warm-d005-sel-seeds5-9/selection/wv --checkpoints 20 30 40 50 60 70 final
