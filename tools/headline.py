@@ -50,6 +50,11 @@ def _f(x, digits: int = 2) -> str:
     return "n/a" if x in ("", "nan", None) or math.isnan(float(x)) else f"{float(x):.{digits}f}"
 
 
+def _interval(x: dict, key: str) -> str:
+    """``x[key]`` with its 95% CI ``x[key_lo]``, ``x[key_hi]``: ``0.62 [0.45, 0.84]``."""
+    return f"{x[key]:.2f} [{x[f'{key}_lo']:.2f}, {x[f'{key}_hi']:.2f}]"
+
+
 def _seed_files(folders: list[Path], name: str, seeds=None, pooled=()) -> dict[int, list[Path]]:
     """``{training seed: [seed<k>/eval/<name> of each folder that has it]}`` for every sweep the first
     folder and each of ``pooled`` finished (of ``seeds`` only, when given), in seed order; the further
@@ -209,7 +214,7 @@ def ratio_table(episode_rows: list[dict], r: float = 0.95) -> str:
     for policy in dict.fromkeys(p for p, _ in found):
         cells = [found.get((policy, mode)) for mode in ("greedy", "sampled")]
         lines.append(f"| {policy} | " + " | ".join(
-            "n/a" if c is None else f"{c['ratio']:.2f} [{c['ratio_lo']:.2f}, {c['ratio_hi']:.2f}]" for c in cells) + " |")
+            "n/a" if c is None else _interval(c, "ratio") for c in cells) + " |")
     return "\n".join(lines) if len(lines) > 2 else f"No policy shares its training seeds with nominal at R = {r:g}."
 
 
@@ -255,7 +260,7 @@ def targets(cells: dict, better: dict, robust: str, rs, control: str = "neither"
             imp = better.get((control, r, mode))
             if imp is not None:
                 add("control", f"P({robust} < {control}) >= 0.75 at R = {r:g}", r, mode,
-                    f"{imp['p']:.2f} [{imp['p_lo']:.2f}, {imp['p_hi']:.2f}]", imp["p"] >= 0.75)
+                    _interval(imp, "p"), imp["p"] >= 0.75)
         c = cells.get((robust, 0.0, mode))
         if c is not None:
             ok = float(c["mean_delay_mean"]) <= 60 and float(c["completed_fraction"]) >= 0.9
@@ -347,7 +352,7 @@ def main() -> None:
             for mode in ("greedy", "sampled"):
                 found = [better.get((ref, r, mode)) for ref in references]
                 print(f"| {r:g} | {mode} | " + " | ".join(
-                    "n/a" if p is None else f"{p['p']:.2f} [{p['p_lo']:.2f}, {p['p_hi']:.2f}]" for p in found) + " |")
+                    "n/a" if p is None else _interval(p, "p") for p in found) + " |")
     print("\n| target (issue 13) | mode | measured | met |\n|---|---|---|---|")
     for t in targets(cells, better, robust, rs):
         print(f"| {t['target']} | {t['mode']} | {t['measured']} | {'n/a' if t['met'] is None else 'yes' if t['met'] else 'no'} |")

@@ -59,13 +59,12 @@ def _side(arg: str) -> tuple[str, list[tuple[Path, str]]]:
     return label, [(Path(path), own) for path, own in entries]
 
 
-def per_seed_means(label: str, folders: list[Path | tuple[Path, str]]) -> tuple[dict, dict]:
+def per_seed_means(label: str, folders: list[tuple[Path, str]]) -> tuple[dict, dict]:
     """``({(seed, R, mode): mean NMAC events per episode}, {seed: its strongest.csv})`` of ``label``
-    in ``folders`` (:func:`headline.seed_means` of each folder; a ``(folder, own label)`` entry reads
-    that folder's rows of ``own label`` instead)."""
+    from ``folders``, :func:`_side`'s ``(folder, the label of its sweeps)`` entries
+    (:func:`headline.seed_means` of each folder)."""
     means, files = {}, {}
-    for entry in folders:
-        folder, own = entry if isinstance(entry, tuple) else (entry, label)
+    for folder, own in folders:
         for (policy, mode), by_r in seed_means([folder]).items():
             if policy != own:
                 continue
@@ -78,7 +77,7 @@ def per_seed_means(label: str, folders: list[Path | tuple[Path, str]]) -> tuple[
                     files[seed] = folder / f"seed{seed}" / "eval" / "strongest.csv"
     if not means:
         _fail(f"--pair: no strongest.csv row of policy {label!r} under "
-              + ", ".join(f"{e[0]}@{e[1]}" if isinstance(e, tuple) else str(e) for e in folders))
+              + ", ".join(f"{folder}@{own}" for folder, own in folders))
     return means, files
 
 

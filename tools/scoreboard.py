@@ -31,7 +31,7 @@ import sys
 from pathlib import Path
 
 import yaml
-from headline import _f, _pooled, targets
+from headline import _f, _interval, _pooled, targets
 
 from torchrl_suas.analysis.tables import ratios
 
@@ -94,28 +94,22 @@ def stage_row(stage: dict) -> str:
     seeds = sorted({int(e["train_seed"]) for e in strongest if e["policy"] == policy})
     n_episodes = stage["episodes"] or max(int(e["episode"]) for e in strongest if e["policy"] == policy) + 1
 
-    def pair(fmt, *items):
-        return " / ".join("n/a" if x is None else fmt(x) for x in items)
-
-    def cell(r, mode):
-        return cells.get((policy, r, mode))
-
-    def p(ref, r, mode):
-        return better.get((ref, r, mode))
+    def modes(fmt, get):  # "greedy / sampled" of get(mode), n/a where it is missing
+        return " / ".join("n/a" if (x := get(mode)) is None else fmt(x) for mode in ("greedy", "sampled"))
 
     low = [t for t in found if t["kind"] == "low_r"]
     agree = [f"{t['R']:g}" for t in found if t["kind"] == "decisive" and t["met"]]
     columns = [
         policy, stage.get("note", ""), f"{len(seeds)} ({seeds[0]}-{seeds[-1]})", str(n_episodes),
-        pair(lambda c: _f(c["nmac_events_mean"]), cell(0.95, "greedy"), cell(0.95, "sampled")),
-        pair(lambda c: f"{c['ratio']:.2f} [{c['ratio_lo']:.2f}, {c['ratio_hi']:.2f}]", ratio.get("greedy"), ratio.get("sampled")),
+        modes(lambda c: _f(c["nmac_events_mean"]), lambda m: cells.get((policy, 0.95, m))),
+        modes(lambda x: _interval(x, "ratio"), ratio.get),
         f"{sum(bool(t['met']) for t in low)}" + ("" if len(low) == 6 else f" of {len(low)} found"),
         control or "-",
-        *(pair(lambda x: f"{x['p']:.2f} [{x['p_lo']:.2f}, {x['p_hi']:.2f}]", p(control, r, "greedy"), p(control, r, "sampled"))
-          if control else "-" for r in (0.5, 0.95)),
-        pair(lambda x: f"{x['p']:.2f} [{x['p_lo']:.2f}, {x['p_hi']:.2f}]", p("nominal", 0.95, "greedy"), p("nominal", 0.95, "sampled")),
-        pair(lambda c: _f(c["mean_delay_mean"], 0), cell(0.0, "greedy"), cell(0.0, "sampled")),
-        pair(lambda c: _f(c["completed_fraction"]), cell(0.0, "greedy"), cell(0.0, "sampled")),
+        *(modes(lambda x: _interval(x, "p"), lambda m, r=r: better.get((control, r, m))) if control else "-"
+          for r in (0.5, 0.95)),
+        modes(lambda x: _interval(x, "p"), lambda m: better.get(("nominal", 0.95, m))),
+        modes(lambda c: _f(c["mean_delay_mean"], 0), lambda m: cells.get((policy, 0.0, m))),
+        modes(lambda c: _f(c["completed_fraction"]), lambda m: cells.get((policy, 0.0, m))),
         ", ".join(agree) or "none",
     ]
     return "| " + " | ".join(columns) + " |"
