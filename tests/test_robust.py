@@ -186,6 +186,24 @@ def test_the_training_adversary_differentiates_the_chosen_critic(teacher, tmp_pa
         assert not torch.equal(teacher_xi, spy.batches[0][0].get(("agents", "observation_adv")))
 
 
+def test_kappa_scale_trains_against_the_scaled_box(teacher, tmp_path):
+    """``kappa_scale=1.5``: every collected Xi is ``S - 1.5 kappa sign(grad V_teacher(S))``
+    (hand-computed box: 90 m on x, y and d_g, 7.5 deg, 3 m/s), and the default is the paper's box."""
+    cfg = robust_cfg(tmp_path, "k15", teacher, "curriculum=[1.0]", "max_iterations=1", "kappa_scale=1.5")
+    assert robust_cfg(tmp_path, "k1", teacher).kappa_scale == 1.0
+    spy = _CaptureBatches()
+    train_robust(cfg, hooks=[spy])
+    critic = load_teacher(cfg, make_env(cfg, 1)).critic
+    box = torch.tensor([90.0, 90.0, math.radians(7.5), 3.0, 90.0, 0.0])
+    torch.testing.assert_close(1.5 * airspace_kappa(cfg.kappa_dg), box)
+    data = spy.batches[0][0]
+    adv, clean = data.get(("agents", "observation_adv")), data.get(("agents", "observation_clean"))
+    expected = airspace_spoof_transform(critic, kappa=box).adversarial_observation(data)
+    torch.testing.assert_close(adv[:, 1:], expected[:, 1:], rtol=0, atol=1e-4)
+    moved = (adv - clean).abs()
+    assert bool((moved <= box + 1e-3).all()) and float(moved[..., 0].max()) > 60.0 + 1.0  # beyond the paper's box
+
+
 @pytest.mark.parametrize("compact", [False, True])
 def test_the_mixed_adversary_gives_each_aircraft_one_entrys_xi(teacher, tmp_path, compact):
     """attack=mixed over the teacher's and the learner's first-order attacks: every active aircraft's
@@ -264,6 +282,8 @@ def test_the_actor_adversary_maximises_the_learners_own_kl(tmp_path, target, hol
     (["attack=mixed", "attack_mix=[uniform]", "attack_target=policy_critic"], r"^attack_target: must be teacher with attack=mixed"),
     (["attack_mix=[uniform]"], r"^attack_mix: must be empty unless attack=mixed"),
     (["attack_mix_compact=true"], r"^attack_mix_compact: must be false unless attack=mixed"),
+    (["kappa_scale=0"], r"^kappa_scale: must be a finite number > 0"),
+    (["kappa_scale=nan"], r"^kappa_scale: must be a finite number > 0"),
     (["attack=mixed", "attack_mix=[uniform,pgd@policy_critic]", "collector.backend=ray"],
      r"^collector\.backend: must be local with the attack_mix entry pgd@policy_critic"),
 ])

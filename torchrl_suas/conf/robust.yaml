@@ -57,4 +57,5 @@ attack_target: teacher
 attack_mix: []
 attack_mix_compact: false
 kappa_dg: 60.0
+kappa_scale: 1.0
 warm_start: false

@@ -8,6 +8,7 @@ Every value is validated when the config is built, so a bad one is a
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -192,6 +193,10 @@ class RobustConfig(TrainConfig):
     curriculum: the R values (paper: 0, 0.05, 0.15, 0.25, 0.35, 0.5); curriculum_mode staged|sampled.
     attack: the training adversary (paper: first_order; ``mixed``: see attack_mix); kappa_dg: kappa of d_g in
         metres (ours: 60).
+    kappa_scale: the training adversary's box is ``kappa_scale * airspace_kappa(kappa_dg)`` (*ours*; paper: 1).
+        A value above 1 trains against a larger Omega(S) (``eq:uncertainty_set``) than the evaluation
+        suite's, which always uses ``airspace_kappa(kappa_dg)``; the contaminated rollouts and the
+        Xi of ``L_inv`` both come from the scaled box.
     attack_target: whose network ``attack`` differentiates: ``teacher`` (paper, frozen; ``policy_kl`` reads
         its actor), ``policy_critic`` (*ours*: the critic being trained; first_order or pgd) or
         ``policy_actor`` (*ours*: the actor being trained; policy_kl), :mod:`torchrl_suas.training.adversary`.
@@ -217,6 +222,7 @@ class RobustConfig(TrainConfig):
     attack_mix: list = field(default_factory=list)
     attack_mix_compact: bool = False
     kappa_dg: float = 60.0
+    kappa_scale: float = 1.0
     warm_start: bool = False
 
     def __post_init__(self):
@@ -236,6 +242,8 @@ class RobustConfig(TrainConfig):
         check(self.curriculum_mode in CURRICULUM_MODES, "curriculum_mode", "staged or sampled",
               self.curriculum_mode)
         check(self.kappa_dg >= 0, "kappa_dg", ">= 0 m", self.kappa_dg)
+        check(math.isfinite(self.kappa_scale) and self.kappa_scale > 0, "kappa_scale", "a finite number > 0",
+              self.kappa_scale)
         check(self.attack in ATTACKS or self.attack == MIXED, "attack", f"one of {sorted([*ATTACKS, MIXED])}",
               self.attack)
         check(self.attack_target in ATTACK_TARGETS, "attack_target", " or ".join(ATTACK_TARGETS), self.attack_target)
