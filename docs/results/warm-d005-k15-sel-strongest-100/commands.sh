@@ -20,7 +20,15 @@ for K in 0 1 2 3 4; do
     'action_modes=[greedy,sampled]' 'corruption_probs=[0,0.15,0.35,0.5,0.95]' episodes=100 \
     eval_seed=$((20000 + 1000 * K)) workers=1 threads=1 progress=false plot=false run_dir=seed$K/eval
 done
-# Copied here: seed<K>/eval/ and seed<K>/ selection.md, selection.csv, validation/ (config.yaml, episodes.csv,
+# the same runs' final checkpoints under the same protocol (last/seed<K>/eval): the one-factor pair of
+# robust-warm-d005-last-strongest-100 (the wv-seed<K> runs' final checkpoints)
+for K in 0 1 2 3 4; do
+  TEACHER=nominal_tuned_seed$K; [ $K = 0 ] && TEACHER=nominal_tuned
+  torchrl-suas evaluate "policies=[ks-seed$K/checkpoints/final.pt]" 'labels=[warm_d005_k15]' teacher=$TEACHER \
+    attacks=strongest 'action_modes=[greedy,sampled]' 'corruption_probs=[0,0.15,0.35,0.5,0.95]' episodes=100 \
+    eval_seed=$((20000 + 1000 * K)) workers=1 threads=1 progress=false plot=false run_dir=last/seed$K/eval
+done
+# Copied here: seed<K>/eval/, last/seed<K>/eval/ and seed<K>/ selection.md, selection.csv, validation/ (config.yaml, episodes.csv,
 # strongest.csv, summary.csv of each evaluate folder).
 
 D=docs/results
@@ -37,3 +45,12 @@ python tools/pooled_pairs.py --pair warm_d005_k15=$D/warm-d005-k15-sel-strongest
   warm_d005=$D/robust-warm-d005-sel-strongest-100 --checkpoints 20 30 40 50 60 70 final
 # its scoreboard rows
 python tools/scoreboard.py $D/scoreboard.yaml --only warm_d005_k15_sel warm_d005_k15
+# the final checkpoints against the wv-seed<K> runs' final checkpoints, and selection within the 1.5x runs
+python tools/headline.py $D/tuned-strongest-100 --add $D/robust-warm-d005-last-strongest-100 \
+  --add $D/warm-d005-k15-sel-strongest-100/last --robust warm_d005_k15 --vs warm_d005_last --per-seed
+python tools/pooled_pairs.py --pair warm_d005_k15=$D/warm-d005-k15-sel-strongest-100/last \
+  warm_d005_last=$D/robust-warm-d005-last-strongest-100
+python tools/pooled_pairs.py --pair warm_d005_k15_sel=$D/warm-d005-k15-sel-strongest-100 warm_d005_k15=$D/warm-d005-k15-sel-strongest-100/last
+# for scale: selection within the wv-seed<K> runs (the paper's box)
+python tools/pooled_pairs.py --pair warm_d005_sel=$D/robust-warm-d005-sel-strongest-100 \
+  warm_d005_last=$D/robust-warm-d005-last-strongest-100
