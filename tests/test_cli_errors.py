@@ -62,6 +62,8 @@ CASES = [
     ("evaluate", ["policies=[nominal,robust]", "labels=[a,a]"], "policies:"),
     ("train", ["env.speed_min=abc"], "env.speed_min"),
     ("train", ["env.alpha=nan"], "env.alpha"),
+    ("train", ["lr=inf"], "lr: must be finite"),
+    ("train", ["collector.num_cpus=inf"], "collector.num_cpus: must be finite"),
     ("train", ["env.dt=1000"], "env.dt"),
     ("train", ["env.dt=5"], "env.dt"),  # 5 s x 36 m/s > the 100 m NMAC radius
     ("train", ["learning_rate=1e-3"], "learning_rate"),

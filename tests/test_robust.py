@@ -282,8 +282,8 @@ def test_the_actor_adversary_maximises_the_learners_own_kl(tmp_path, target, hol
     (["attack=mixed", "attack_mix=[uniform]", "attack_target=policy_critic"], r"^attack_target: must be teacher with attack=mixed"),
     (["attack_mix=[uniform]"], r"^attack_mix: must be empty unless attack=mixed"),
     (["attack_mix_compact=true"], r"^attack_mix_compact: must be false unless attack=mixed"),
-    (["kappa_scale=0"], r"^kappa_scale: must be a finite number > 0"),
-    (["kappa_scale=nan"], r"^kappa_scale: must be a finite number > 0"),
+    (["kappa_scale=0"], r"^kappa_scale: must be > 0"),
+    (["kappa_scale=nan"], r"^kappa_scale: must be finite"),
     (["attack=mixed", "attack_mix=[uniform,pgd@policy_critic]", "collector.backend=ray"],
      r"^collector\.backend: must be local with the attack_mix entry pgd@policy_critic"),
 ])

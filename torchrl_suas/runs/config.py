@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import importlib.util
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -97,6 +98,7 @@ class RecipeConfig:
     logger: LoggerConfig = field(default_factory=LoggerConfig)
 
     def __post_init__(self):
+        check_finite(self)
         check(self.threads >= 0, "threads", ">= 0", self.threads)
         _check_device(self.device)
         check(self.seed >= 0, "seed", "an int >= 0 (numpy's SeedSequence seeds every episode from it)", self.seed)
@@ -137,6 +139,17 @@ def check_loadable(path: str | Path, scenario: ScenarioConfig, key: str):
         return load_actor_critic(path, AirspaceEnv(scenario, batch_size=[1]))
     except CheckpointError as err:
         raise ConfigError(f"{key}: {one_line(err)}") from None
+
+
+def check_finite(cfg, prefix: str = "") -> None:
+    """A :class:`ConfigError` ``"<key>: must be finite, got inf"`` for the first float field of ``cfg``
+    (or of a dataclass field of it, as ``<field>.<key>``) that is NaN or infinite."""
+    for f in dataclasses.fields(cfg):
+        value = getattr(cfg, f.name)
+        if dataclasses.is_dataclass(value):
+            check_finite(value, f"{prefix}{f.name}.")
+        elif isinstance(value, float):
+            check(math.isfinite(value), f"{prefix}{f.name}", "finite", value)
 
 
 def check(cond: bool, key: str, allowed: str, value) -> None:

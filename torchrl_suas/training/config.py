@@ -8,7 +8,6 @@ Every value is validated when the config is built, so a bad one is a
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -242,8 +241,7 @@ class RobustConfig(TrainConfig):
         check(self.curriculum_mode in CURRICULUM_MODES, "curriculum_mode", "staged or sampled",
               self.curriculum_mode)
         check(self.kappa_dg >= 0, "kappa_dg", ">= 0 m", self.kappa_dg)
-        check(math.isfinite(self.kappa_scale) and self.kappa_scale > 0, "kappa_scale", "a finite number > 0",
-              self.kappa_scale)
+        check(self.kappa_scale > 0, "kappa_scale", "> 0", self.kappa_scale)
         check(self.attack in ATTACKS or self.attack == MIXED, "attack", f"one of {sorted([*ATTACKS, MIXED])}",
               self.attack)
         check(self.attack_target in ATTACK_TARGETS, "attack_target", " or ".join(ATTACK_TARGETS), self.attack_target)
