@@ -172,7 +172,7 @@ def test_the_training_adversary_differentiates_the_chosen_critic(teacher, tmp_pa
     assert len(spy.batches) == 3
 
     def xi(critic, data):
-        return airspace_spoof_transform(critic, kappa_dg=cfg.kappa_dg).adversarial_observation(data)
+        return airspace_spoof_transform(critic, kappa=cfg.training_kappa()).adversarial_observation(data)
 
     for i, (data, _, _) in enumerate(spy.batches):
         adv = data.get(("agents", "observation_adv"))
@@ -190,12 +190,12 @@ def test_kappa_scale_trains_against_the_scaled_box(teacher, tmp_path):
     """``kappa_scale=1.5``: every collected Xi is ``S - 1.5 kappa sign(grad V_teacher(S))``
     (hand-computed box: 90 m on x, y and d_g, 7.5 deg, 3 m/s), and the default is the paper's box."""
     cfg = robust_cfg(tmp_path, "k15", teacher, "curriculum=[1.0]", "max_iterations=1", "kappa_scale=1.5")
-    assert robust_cfg(tmp_path, "k1", teacher).kappa_scale == 1.0
+    assert torch.equal(robust_cfg(tmp_path, "k1", teacher).training_kappa(), airspace_kappa())  # the paper's box
     spy = _CaptureBatches()
     train_robust(cfg, hooks=[spy])
     critic = load_teacher(cfg, make_env(cfg, 1)).critic
     box = torch.tensor([90.0, 90.0, math.radians(7.5), 3.0, 90.0, 0.0])
-    torch.testing.assert_close(1.5 * airspace_kappa(cfg.kappa_dg), box)
+    torch.testing.assert_close(cfg.training_kappa(), box)
     data = spy.batches[0][0]
     adv, clean = data.get(("agents", "observation_adv")), data.get(("agents", "observation_clean"))
     expected = airspace_spoof_transform(critic, kappa=box).adversarial_observation(data)
@@ -219,7 +219,7 @@ def test_the_mixed_adversary_gives_each_aircraft_one_entrys_xi(teacher, tmp_path
     for data, critic, _ in spy.batches:
         data = data[:, 1:]  # the first step is the previous collection's last observation
         adv = data.get(("agents", "observation_adv"))
-        match = [(adv == airspace_spoof_transform(c, kappa_dg=cfg.kappa_dg).adversarial_observation(data))
+        match = [(adv == airspace_spoof_transform(c, kappa=cfg.training_kappa()).adversarial_observation(data))
                  .flatten(-2).all(-1) for c in (frozen, critic)]
         active = data.get(("agents", "mask")).reshape(match[0].shape)
         assert bool((match[0] | match[1])[active].all())
@@ -254,8 +254,8 @@ def test_the_actor_adversary_maximises_the_learners_own_kl(tmp_path, target, hol
                                       f"attack_target={target}"])
     train_robust(cfg, hooks=[spy])
     teacher_critic = load_teacher(cfg, make_env(cfg, 1)).critic
-    paper = airspace_spoof_transform(teacher_critic, kappa_dg=cfg.kappa_dg)
-    kappa = airspace_kappa(cfg.kappa_dg)
+    kappa = cfg.training_kappa()
+    paper = airspace_spoof_transform(teacher_critic, kappa=kappa)
     generator = torch.Generator().manual_seed(0)
     assert len(spy.batches) == 3
     for data, actor, held in spy.batches:

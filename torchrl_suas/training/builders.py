@@ -38,7 +38,7 @@ from torchrl_suas.losses import RobustClipPPOLoss
 from torchrl_suas.models import SUASActorCritic, make_actor_critic
 from torchrl_suas.models.loading import load_actor_critic
 from torchrl_suas.training.config import RobustConfig, TrainConfig
-from torchrl_suas.transforms import MixedAttack, airspace_kappa, airspace_spoof_transform
+from torchrl_suas.transforms import MixedAttack, airspace_spoof_transform
 from torchrl_suas.transforms.attacks import Attack
 
 __all__ = [
@@ -192,7 +192,7 @@ def make_robust_env(cfg: RobustConfig, num_envs: int | None = None, seed: int | 
     base = make_env(cfg, num_envs, seed)
     teacher = load_teacher(cfg, base)
     attack = training_attack(cfg.adversary(), teacher, compact=cfg.attack_mix_compact)
-    spoof = airspace_spoof_transform(teacher.critic, kappa=cfg.kappa_scale * airspace_kappa(kappa_dg=cfg.kappa_dg),
+    spoof = airspace_spoof_transform(teacher.critic, kappa=cfg.training_kappa(),
                                      corruption_prob=0.0, attack=attack, seed=cfg.seed if seed is None else seed)
     return TransformedEnv(base, spoof)
 

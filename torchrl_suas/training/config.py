@@ -11,11 +11,14 @@ import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import torch
+
 from torchrl_suas.evaluation.suite import TARGETS, AttackSpec, parse_suite
 from torchrl_suas.models import SUASActorCriticConfig
 from torchrl_suas.runs.config import ConfigError, RecipeConfig, check, check_backend, check_loadable, checkpoint_path
 from torchrl_suas.training.schedules import SCHEDULES
 from torchrl_suas.transforms.attacks import ATTACKS, MixedAttack
+from torchrl_suas.transforms.kappa import airspace_kappa
 
 __all__ = ["TrainConfig", "RobustConfig", "CollectorConfig", "PAPER_CURRICULUM", "CURRICULUM_MODES", "ATTACK_TARGETS",
            "MIXED"]
@@ -195,7 +198,7 @@ class RobustConfig(TrainConfig):
     kappa_scale: the training adversary's box is ``kappa_scale * airspace_kappa(kappa_dg)`` (*ours*; paper: 1).
         A value above 1 trains against a larger Omega(S) (``eq:uncertainty_set``) than the evaluation
         suite's, which always uses ``airspace_kappa(kappa_dg)``; the contaminated rollouts and the
-        Xi of ``L_inv`` both come from the scaled box.
+        Xi of ``L_inv`` both come from the scaled box, :meth:`training_kappa`.
     attack_target: whose network ``attack`` differentiates: ``teacher`` (paper, frozen; ``policy_kl`` reads
         its actor), ``policy_critic`` (*ours*: the critic being trained; first_order or pgd) or
         ``policy_actor`` (*ours*: the actor being trained; policy_kl), :mod:`torchrl_suas.training.adversary`.
@@ -278,6 +281,11 @@ class RobustConfig(TrainConfig):
         if self.attack == MIXED:
             return parse_suite(list(self.attack_mix))
         return [AttackSpec(self.attack, self.attack_target if self.attack in TARGETS else None)]
+
+    def training_kappa(self) -> torch.Tensor:
+        """The training adversary's box, ``kappa_scale * airspace_kappa(kappa_dg)``: the bound of
+        Omega(S) (``eq:uncertainty_set``) for the contaminated rollouts and the Xi of ``L_inv``."""
+        return self.kappa_scale * airspace_kappa(kappa_dg=self.kappa_dg)
 
     def teacher_path(self) -> Path:
         """The teacher's checkpoint: a file, a run folder's latest checkpoint, or a shipped policy."""
