@@ -47,10 +47,16 @@ stages:
   - {policy: neither_warm_d005_sel, seeds: [tuned-strongest-100, tuned-seeds5-9], episodes: 50,
      add: [neither-warm-d005-sel-strongest-100, warm-d005-sel-seeds5-9],
      note: "warm start, selected, no KL terms, ten seeds"}
-  - {policy: warm_d005_k15, seeds: [tuned-strongest-100], add: [warm-d005-k15-sel-strongest-100/last],
+  - {policy: warm_d005_k15, control: neither_warm_d005_k15, seeds: [tuned-strongest-100],
+     add: [warm-d005-k15-sel-strongest-100/last, neither-warm-d005-k15-sel-strongest-100/last],
      note: "warm start, 1.5x training box (kappa_scale=1.5)"}
-  - {policy: warm_d005_k15_sel, seeds: [tuned-strongest-100], add: [warm-d005-k15-sel-strongest-100],
+  - {policy: neither_warm_d005_k15, seeds: [tuned-strongest-100], add: [neither-warm-d005-k15-sel-strongest-100/last],
+     note: "warm start, 1.5x training box, no KL terms"}
+  - {policy: warm_d005_k15_sel, control: neither_warm_d005_k15_sel, seeds: [tuned-strongest-100],
+     add: [warm-d005-k15-sel-strongest-100, neither-warm-d005-k15-sel-strongest-100],
      note: "warm start, 1.5x training box, selected"}
+  - {policy: neither_warm_d005_k15_sel, seeds: [tuned-strongest-100], add: [neither-warm-d005-k15-sel-strongest-100],
+     note: "warm start, 1.5x training box, selected, no KL terms"}
   - {policy: warm_d005_lra, control: neither_warm_d005_lra, seeds: [tuned-strongest-100],
      add: [robust-warm-d005-lra-strongest-100, neither-warm-d005-lra-strongest-100], note: "warm start, lr annealed to 0"}
   - {policy: warm_d005_pc, control: neither_warm_d005_pc, seeds: [tuned-strongest-100],

@@ -18,6 +18,11 @@ python tools/pooled_pairs.py "${SIX[@]}" \
   --pair warm_d005_mix=$D/robust-warm-d005-mix-strongest-100 neither_warm_d005_mix=$D/neither-warm-d005-mix-strongest-100 \
   --leave-one-out 0.95 > $D/kl-pooled/final.md
 python tools/pooled_pairs.py "${SIX[@]}" > $D/kl-pooled/final-without-mix.md
+# the seven and the 1.5x-box pair's final checkpoints (docs/results/neither-warm-d005-k15-sel-strongest-100/last)
+python tools/pooled_pairs.py "${SIX[@]}" \
+  --pair warm_d005_mix=$D/robust-warm-d005-mix-strongest-100 neither_warm_d005_mix=$D/neither-warm-d005-mix-strongest-100 \
+  --pair warm_d005_k15=$D/warm-d005-k15-sel-strongest-100/last neither_warm_d005_k15=$D/neither-warm-d005-k15-sel-strongest-100/last \
+  --leave-one-out 0.95 > $D/kl-pooled/final-with-k15.md
 # the seven and the mixed-adversary pair retrained (the compact replication and its control's last checkpoints)
 python tools/pooled_pairs.py "${SIX[@]}" \
   --pair warm_d005_mix=$D/robust-warm-d005-mix-strongest-100 neither_warm_d005_mix=$D/neither-warm-d005-mix-strongest-100 \
@@ -33,6 +38,10 @@ SEL=(
   neither_warm_d005_mix_compact_sel=$D/neither-warm-d005-mix-compact-sel-strongest-100
 )
 python tools/pooled_pairs.py "${SEL[@]}" --leave-one-out 0.95 > $D/kl-pooled/selected.md
+# the four selected pairs: the three and the 1.5x-box pair (docs/results/neither-warm-d005-k15-sel-strongest-100)
+K15_SEL=(--pair warm_d005_k15_sel=$D/warm-d005-k15-sel-strongest-100
+  neither_warm_d005_k15_sel=$D/neither-warm-d005-k15-sel-strongest-100)
+python tools/pooled_pairs.py "${SEL[@]}" "${K15_SEL[@]}" --leave-one-out 0.95 > $D/kl-pooled/selected-with-k15.md
 # when in training: the same runs' checkpoint sweeps on validation traffic (seed<k>/validation, 16 episodes per cell,
 # the two first-order attacks), every checkpoint that all 30 runs have
 python tools/pooled_pairs.py "${SEL[@]}" --checkpoints 20 30 40 50 60 70 final \

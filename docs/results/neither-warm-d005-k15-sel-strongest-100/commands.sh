@@ -24,3 +24,30 @@ for K in 0 1 2 3 4; do
 done
 # Copied here: seed<K>/eval/, last/seed<K>/eval/ and seed<K>/ selection.md, selection.csv, validation/ (config.yaml,
 # episodes.csv, strongest.csv, summary.csv of each evaluate folder).
+
+D=docs/results
+# the tables of report-tuned.md, "The neither control of the larger training box": the KL-term test, selected
+python tools/headline.py $D/tuned-strongest-100 --add $D/warm-d005-k15-sel-strongest-100 \
+  --add $D/neither-warm-d005-k15-sel-strongest-100 --robust warm_d005_k15_sel --vs neither_warm_d005_k15_sel --per-seed --power 1
+# the control's own criteria, and seed by seed against the control selected on the paper's box (neither_warm_d005_sel)
+python tools/headline.py $D/tuned-strongest-100 --add $D/neither-warm-d005-k15-sel-strongest-100 \
+  --add $D/neither-warm-d005-sel-strongest-100 --robust neither_warm_d005_k15_sel --vs neither_warm_d005_sel --per-seed
+python tools/pooled_pairs.py --pair warm_d005_k15_sel=$D/warm-d005-k15-sel-strongest-100 \
+  neither_warm_d005_k15_sel=$D/neither-warm-d005-k15-sel-strongest-100
+python tools/pooled_pairs.py --pair neither_warm_d005_k15_sel=$D/neither-warm-d005-k15-sel-strongest-100 \
+  neither_warm_d005_sel=$D/neither-warm-d005-sel-strongest-100
+# the KL-term test at the final checkpoints
+python tools/headline.py $D/tuned-strongest-100 --add $D/warm-d005-k15-sel-strongest-100/last \
+  --add $D/neither-warm-d005-k15-sel-strongest-100/last --robust warm_d005_k15 --vs neither_warm_d005_k15 --per-seed
+python tools/pooled_pairs.py --pair warm_d005_k15=$D/warm-d005-k15-sel-strongest-100/last \
+  neither_warm_d005_k15=$D/neither-warm-d005-k15-sel-strongest-100/last
+# selection within the control's runs: the chosen checkpoints against the final ones
+python tools/pooled_pairs.py --pair neither_warm_d005_k15_sel=$D/neither-warm-d005-k15-sel-strongest-100 \
+  neither_warm_d005_k15=$D/neither-warm-d005-k15-sel-strongest-100/last
+# pooled with the other matched pairs: docs/results/kl-pooled/commands.sh (final-with-k15.md, selected-with-k15.md)
+# along training, on validation traffic: every checkpoint of the two sides at the same iterations
+python tools/pooled_pairs.py --pair warm_d005_k15=$D/warm-d005-k15-sel-strongest-100 \
+  neither_warm_d005_k15=$D/neither-warm-d005-k15-sel-strongest-100 --checkpoints 20 30 40 50 60 70 final
+# the scoreboard rows
+python tools/scoreboard.py $D/scoreboard.yaml --only warm_d005_k15 neither_warm_d005_k15 warm_d005_k15_sel \
+  neither_warm_d005_k15_sel
