@@ -57,6 +57,20 @@ stages:
      note: "warm start, 1.5x training box, selected"}
   - {policy: neither_warm_d005_k15_sel, seeds: [tuned-strongest-100], add: [neither-warm-d005-k15-sel-strongest-100],
      note: "warm start, 1.5x training box, selected, no KL terms"}
+  - {policy: warm_d005_k15, control: neither_warm_d005_k15, seeds: [tuned-strongest-100, tuned-seeds5-9], episodes: 50,
+     add: [warm-d005-k15-sel-strongest-100/last, neither-warm-d005-k15-sel-strongest-100/last,
+           warm-d005-k15-sel-seeds5-9/last],
+     note: "warm start, 1.5x training box, ten seeds"}
+  - {policy: neither_warm_d005_k15, seeds: [tuned-strongest-100, tuned-seeds5-9], episodes: 50,
+     add: [neither-warm-d005-k15-sel-strongest-100/last, warm-d005-k15-sel-seeds5-9/last],
+     note: "warm start, 1.5x training box, no KL terms, ten seeds"}
+  - {policy: warm_d005_k15_sel, control: neither_warm_d005_k15_sel, seeds: [tuned-strongest-100, tuned-seeds5-9],
+     episodes: 50, add: [warm-d005-k15-sel-strongest-100, neither-warm-d005-k15-sel-strongest-100,
+                         warm-d005-k15-sel-seeds5-9],
+     note: "warm start, 1.5x training box, selected, ten seeds"}
+  - {policy: neither_warm_d005_k15_sel, seeds: [tuned-strongest-100, tuned-seeds5-9], episodes: 50,
+     add: [neither-warm-d005-k15-sel-strongest-100, warm-d005-k15-sel-seeds5-9],
+     note: "warm start, 1.5x training box, selected, no KL terms, ten seeds"}
   - {policy: warm_d005_lra, control: neither_warm_d005_lra, seeds: [tuned-strongest-100],
      add: [robust-warm-d005-lra-strongest-100, neither-warm-d005-lra-strongest-100], note: "warm start, lr annealed to 0"}
   - {policy: warm_d005_pc, control: neither_warm_d005_pc, seeds: [tuned-strongest-100],

@@ -51,3 +51,19 @@ python tools/pooled_pairs.py --pair warm_d005_mix_compact_sel=$D/robust-warm-d00
   neither_warm_d005_mix_compact_sel=$D/neither-warm-d005-mix-compact-sel-strongest-100 \
   --checkpoints 10 20 30 40 50 60 70 final --sweep heldout/validation \
   --figure $D/kl-pooled/fig_checkpoints_heldout_mix.png > $D/kl-pooled/checkpoints-heldout-mix.md
+# ten training seeds (0-9; seeds 5-9 at 50 episodes per R, each seed's whole sweep): the pairs trained on all ten.
+# At the final checkpoints: the tuned preset, the warm-start pair and the 1.5x-box pair (seeds 5-9 of the last two:
+# the selection runs' final checkpoints)
+python tools/pooled_pairs.py --pair robust=$D/tuned-strongest-100,$D/tuned-seeds5-9 neither=$D/tuned-strongest-100,$D/tuned-seeds5-9 \
+  --pair warm_d005=$D/robust-warm-d005-strongest-100,$D/warm-d005-sel-seeds5-9/last \
+  neither_warm_d005=$D/neither-warm-d005-strongest-100,$D/warm-d005-sel-seeds5-9/last \
+  --pair warm_d005_k15=$D/warm-d005-k15-sel-strongest-100/last,$D/warm-d005-k15-sel-seeds5-9/last \
+  neither_warm_d005_k15=$D/neither-warm-d005-k15-sel-strongest-100/last,$D/warm-d005-k15-sel-seeds5-9/last \
+  --leave-one-out 0.95 > $D/kl-pooled/final-ten-seeds.md
+# both sides selected: the warm-start pair and the 1.5x-box pair
+python tools/pooled_pairs.py \
+  --pair warm_d005_sel=$D/robust-warm-d005-sel-strongest-100,$D/warm-d005-sel-seeds5-9 \
+  neither_warm_d005_sel=$D/neither-warm-d005-sel-strongest-100,$D/warm-d005-sel-seeds5-9 \
+  --pair warm_d005_k15_sel=$D/warm-d005-k15-sel-strongest-100,$D/warm-d005-k15-sel-seeds5-9 \
+  neither_warm_d005_k15_sel=$D/neither-warm-d005-k15-sel-strongest-100,$D/warm-d005-k15-sel-seeds5-9 \
+  --leave-one-out 0.95 > $D/kl-pooled/selected-ten-seeds.md

@@ -65,6 +65,10 @@ python tools/pooled_pairs.py --pair warm_d005_k15=$K04_KS/last,$D/warm-d005-k15-
   neither_warm_d005_k15=$K04_KN/last,$D/warm-d005-k15-sel-seeds5-9/last
 python tools/pooled_pairs.py --pair neither_warm_d005_k15_sel=$K04_KN,$D/warm-d005-k15-sel-seeds5-9 \
   neither_warm_d005_k15=$K04_KN/last,$D/warm-d005-k15-sel-seeds5-9/last
+python tools/pooled_pairs.py --pair warm_d005_k15_sel=$K04_KS,$D/warm-d005-k15-sel-seeds5-9 \
+  warm_d005_k15=$K04_KS/last,$D/warm-d005-k15-sel-seeds5-9/last
+# pooled with the other pairs trained on ten seeds: docs/results/kl-pooled/commands.sh (final-ten-seeds.md,
+# selected-ten-seeds.md)
 # (6) when in training, on validation traffic (16 episodes per cell, the two first-order attacks), ten seeds
 python tools/pooled_pairs.py --pair warm_d005_k15=$K04_KS,$D/warm-d005-k15-sel-seeds5-9/selection/ks \
   neither_warm_d005_k15=$K04_KN,$D/warm-d005-k15-sel-seeds5-9/selection/kn \
