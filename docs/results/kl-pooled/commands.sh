@@ -14,18 +14,19 @@ SIX=(
   --pair warm_d005_lra=$D/robust-warm-d005-lra-strongest-100 neither_warm_d005_lra=$D/neither-warm-d005-lra-strongest-100
   --pair warm_d005_mad=$D/robust-warm-d005-mad-strongest-100 neither_warm_d005_mad=$D/neither-warm-d005-mad-strongest-100
 )
-python tools/pooled_pairs.py "${SIX[@]}" \
-  --pair warm_d005_mix=$D/robust-warm-d005-mix-strongest-100 neither_warm_d005_mix=$D/neither-warm-d005-mix-strongest-100 \
+# the seven: the six and the mixed adversary's pair
+SEVEN=("${SIX[@]}"
+  --pair warm_d005_mix=$D/robust-warm-d005-mix-strongest-100 neither_warm_d005_mix=$D/neither-warm-d005-mix-strongest-100
+)
+python tools/pooled_pairs.py "${SEVEN[@]}" \
   --leave-one-out 0.95 > $D/kl-pooled/final.md
 python tools/pooled_pairs.py "${SIX[@]}" > $D/kl-pooled/final-without-mix.md
 # the seven and the 1.5x-box pair's final checkpoints (docs/results/neither-warm-d005-k15-sel-strongest-100/last)
-python tools/pooled_pairs.py "${SIX[@]}" \
-  --pair warm_d005_mix=$D/robust-warm-d005-mix-strongest-100 neither_warm_d005_mix=$D/neither-warm-d005-mix-strongest-100 \
+python tools/pooled_pairs.py "${SEVEN[@]}" \
   --pair warm_d005_k15=$D/warm-d005-k15-sel-strongest-100/last neither_warm_d005_k15=$D/neither-warm-d005-k15-sel-strongest-100/last \
   --leave-one-out 0.95 > $D/kl-pooled/final-with-k15.md
 # the seven and the mixed-adversary pair retrained (the compact replication and its control's last checkpoints)
-python tools/pooled_pairs.py "${SIX[@]}" \
-  --pair warm_d005_mix=$D/robust-warm-d005-mix-strongest-100 neither_warm_d005_mix=$D/neither-warm-d005-mix-strongest-100 \
+python tools/pooled_pairs.py "${SEVEN[@]}" \
   --pair warm_d005_mix_compact=$D/robust-warm-d005-mix-compact-strongest-100 \
   neither_warm_d005_mix_compact=$D/neither-warm-d005-mix-compact-strongest-100 \
   --leave-one-out 0.95 > $D/kl-pooled/final-with-mix-replicate.md
