@@ -94,6 +94,9 @@ CASES = [
     ("reproduce", ["robust_train.banana=1"], "robust_train.banana: must be a field of the robust recipe"),
     ("reproduce", ["preset=tuned", "pretrained=true", "variants=[inv_only]"],
      "variants: must be a subset of the preset's shipped variants ['neither'] with pretrained=true"),
+    ("reproduce", ["selection.enabled=true", "selection.eval_seed=20003"],
+     "selection.eval_seed: training seed 0's validation rollouts (seeds 20003-20034) meet a test sweep's (20000-20005)"),
+    ("reproduce", ["preset=tuned_warm_d005_sel", "selection.budget=3"], "selection.budget: must be one of ["),
 ]
 if not torch.cuda.is_available():
     CASES.append(("train", ["device=cuda"], "CUDA is not available"))

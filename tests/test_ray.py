@@ -44,13 +44,17 @@ def test_reproduce_quick_on_ray_gives_the_local_results(ray_instance, tmp_path):
     from torchrl_suas.recipes.reproduce import ReproduceConfig, run
 
     args = ["preset=quick", "progress=false", "threads=1", "variants=[neither]", "episodes=1",
-            "corruption_probs=[0.0,1.0]"]
+            "corruption_probs=[0.0,1.0]", "selection.enabled=true", "selection.episodes=1",
+            "selection.corruption_probs=[0.95]", "robust_train.checkpoint_every=1"]
     local = run(parse_config(ReproduceConfig, [*args, f"run_dir={tmp_path / 'local'}"]))
     on_ray = run(parse_config(ReproduceConfig, [*args, f"run_dir={tmp_path / 'ray'}", "backend=ray"]))
     assert [s["stage"] for s in on_ray["stages"]] == [s["stage"] for s in local["stages"]] == [
-        "seed0/nominal", "seed0/robust", "seed0/neither", "seed0/eval"]
-    for name in ("results.csv", "seed0/eval/episodes.csv"):  # the same per-episode numbers
-        assert (tmp_path / "ray" / name).read_text() == (tmp_path / "local" / name).read_text(), name
+        "seed0/nominal", "seed0/robust", "seed0/neither", "seed0/select_robust", "seed0/select_neither", "seed0/eval"]
+    for name in ("results.csv", "seed0/eval/episodes.csv", "seed0/select_robust/selection.csv",
+                 "seed0/select_neither/validation/episodes.csv"):  # the same per-episode numbers, the same choice
+        ray_text, local_text = ((tmp_path / side / name).read_text().replace(str(tmp_path / side), "<run>")
+                                for side in ("ray", "local"))
+        assert ray_text == local_text, name
     rows = list(csv.DictReader(open(tmp_path / "ray" / "results.csv")))
     assert {r["policy"] for r in rows} == {"nominal", "robust", "neither"} and len(rows) == 6
     for policy in ("nominal", "robust", "neither"):  # the same checkpoint for every training stage

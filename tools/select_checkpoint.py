@@ -22,8 +22,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from torchrl_suas.analysis.tables import read_results_csv, write_csv
-from torchrl_suas.evaluation.selection import candidate_overrides, select, validation_scores
+from torchrl_suas.analysis.tables import read_results_csv
+from torchrl_suas.evaluation.selection import candidate_overrides, write_selection
 from torchrl_suas.io.checkpoint import CheckpointError, run_checkpoints
 from torchrl_suas.recipes import evaluate
 from torchrl_suas.runs.config import ConfigError, parse_config
@@ -51,18 +51,6 @@ def validation_overrides(found: list[tuple[int, Path]], folder: Path, args) -> l
                  f"run_dir={folder}", *args.set]
     partial = (folder / "config.yaml").is_file() and not (folder / "strongest.csv").is_file()
     return overrides + ([f"resume={folder}"] if partial else [])
-
-
-def selection_table(scores: list[dict], chosen: dict, fallback: bool, max_delay: float) -> str:
-    cells = [k for k in scores[0] if k.startswith(("nmac/", "delay/"))]
-    lines = ["| iteration | score | " + " | ".join(cells) + " | chosen |", "|---|---|" + "---|" * (len(cells) + 1)]
-    for row in scores:
-        mark = "**yes**" if row["iteration"] == chosen["iteration"] else ""
-        lines.append(f"| {row['iteration']} | {row['score']:.3f} | " + " | ".join(f"{row[c]:.2f}" for c in cells)
-                     + f" | {mark} |")
-    note = (f"no candidate had a mean delay <= {max_delay:g} s at the smallest R in every mode: chosen among all"
-            if fallback else f"eligible: mean delay <= {max_delay:g} s at the smallest R in every mode")
-    return "\n".join(lines) + f"\n\nscore: mean over the cells of the strongest attack's NMAC events/episode; {note}\n"
 
 
 def main(argv=None) -> int:
@@ -94,20 +82,14 @@ def main(argv=None) -> int:
             print(err, file=sys.stderr)
             return 2
         evaluate.run(cfg)
-    scores = validation_scores(read_results_csv(folder / "strongest.csv"))
-    if [row["iteration"] for row in scores] != [i for i, _ in found]:
-        print(f"{folder / 'strongest.csv'}: evaluated iterations {[row['iteration'] for row in scores]}, the run has "
-              f"{[i for i, _ in found]}: delete {folder} to evaluate them again", file=sys.stderr)
+    try:
+        chosen, _, table = write_selection(args.out, args.run, args.eval_seed, found,
+                                           read_results_csv(folder / "strongest.csv"), args.max_delay)
+    except ValueError as err:
+        print(f"{folder / 'strongest.csv'}: {err}: delete {folder} to evaluate them again", file=sys.stderr)
         return 2
-    chosen, fallback = select(scores, args.max_delay)
-    paths = dict(found)
-    for row in scores:
-        row.update(chosen=int(row is chosen), path=str(paths[row["iteration"]]))
-    write_csv(args.out / "selection.csv", scores)
-    table = selection_table(scores, chosen, fallback, args.max_delay)
-    (args.out / "selection.md").write_text(f"run: {args.run}\neval_seed: {args.eval_seed}\n\n{table}")
     print(table)
-    print(paths[chosen["iteration"]])
+    print(chosen["path"])
     return 0
 
 

@@ -29,5 +29,6 @@ ray:
   address: ''
   num_cpus_per_task: 1.0
   max_retries: 3
+selection: {}
 teacher: ''
 full: ''

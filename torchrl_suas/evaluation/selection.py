@@ -27,8 +27,10 @@ import math
 from pathlib import Path
 from typing import Sequence
 
+from torchrl_suas.analysis.tables import write_csv
+
 __all__ = ["candidate_label", "candidate_iteration", "candidate_overrides", "validation_scores", "select",
-           "selection_folders", "read_selection"]
+           "selection_table", "write_selection", "selection_folders", "read_selection"]
 
 
 def candidate_label(iteration: int) -> str:
@@ -93,6 +95,42 @@ def select(scores: Sequence[dict], max_delay: float = 60.0) -> tuple[dict, bool]
     fallback = not eligible
     pool = list(scores) if fallback else eligible
     return min(pool, key=lambda row: (row["score"], -row["iteration"])), fallback
+
+
+def selection_table(scores: Sequence[dict], chosen: dict, fallback: bool, max_delay: float) -> str:
+    """The Markdown table of :func:`validation_scores` rows, the ``chosen`` one marked, and the rule's note."""
+    cells = [k for k in scores[0] if k.startswith(("nmac/", "delay/"))]
+    lines = ["| iteration | score | " + " | ".join(cells) + " | chosen |", "|---|---|" + "---|" * (len(cells) + 1)]
+    for row in scores:
+        mark = "**yes**" if row["iteration"] == chosen["iteration"] else ""
+        lines.append(f"| {row['iteration']} | {row['score']:.3f} | " + " | ".join(f"{row[c]:.2f}" for c in cells)
+                     + f" | {mark} |")
+    note = (f"no candidate had a mean delay <= {max_delay:g} s at the smallest R in every mode: chosen among all"
+            if fallback else f"eligible: mean delay <= {max_delay:g} s at the smallest R in every mode")
+    return "\n".join(lines) + f"\n\nscore: mean over the cells of the strongest attack's NMAC events/episode; {note}\n"
+
+
+def write_selection(out: Path, run: str | Path, eval_seed: int, found: Sequence[tuple[int, Path]],
+                    strongest: Sequence[dict], max_delay: float = 60.0) -> tuple[dict, bool, str]:
+    """Apply the rule to the validation sweep ``strongest`` (its ``strongest.csv`` rows) of the
+    checkpoints ``found`` of run folder ``run``; write ``<out>/selection.csv`` (one row per candidate,
+    ``chosen`` marks the choice, ``path`` its checkpoint) and ``<out>/selection.md``.
+
+    Returns ``(the chosen row, fallback, the table)``; the chosen row's ``path`` is its checkpoint. A
+    sweep whose candidates are not the iterations ``found`` is a ValueError."""
+    scores = validation_scores(strongest)
+    if [row["iteration"] for row in scores] != [i for i, _ in found]:
+        raise ValueError(f"the validation sweep evaluated iterations {[row['iteration'] for row in scores]}, the run "
+                         f"{run} has {[i for i, _ in found]}")
+    chosen, fallback = select(scores, max_delay)
+    paths = dict(found)
+    for row in scores:
+        row.update(chosen=int(row is chosen), path=str(paths[row["iteration"]]))
+    out = Path(out)
+    write_csv(out / "selection.csv", scores)
+    table = selection_table(scores, chosen, fallback, max_delay)
+    (out / "selection.md").write_text(f"run: {run}\neval_seed: {eval_seed}\n\n{table}")
+    return chosen, fallback, table
 
 
 def selection_folders(items: Sequence[str], required: Sequence[str]) -> list[tuple[str, Path]]:

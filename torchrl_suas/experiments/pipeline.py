@@ -1,7 +1,8 @@
 """The stages of a multi-run experiment (``ablate``, ``reproduce``): training runs and evaluation sweeps.
 
 Every function runs one restartable stage (:func:`torchrl_suas.runs.stages.run_stage`) in its
-own folder and returns the stage record. Training stages resume from the folder's latest checkpoint
+own folder and returns the stage record: training (:func:`training_stage`), an evaluation sweep
+(:func:`evaluation_stage`) and checkpoint selection on validation traffic (:func:`selection_stage`). Training stages resume from the folder's latest checkpoint
 when a previous attempt was interrupted; evaluation stages continue an interrupted sweep (its finished
 rollouts kept).
 """
@@ -12,10 +13,12 @@ import time
 from pathlib import Path
 from typing import Any
 
+from torchrl_suas.analysis.tables import read_results_csv
 from torchrl_suas.evaluation.config import EvalConfig
 from torchrl_suas.evaluation.resume import PARTIAL_EPISODES
+from torchrl_suas.evaluation.selection import candidate_label, write_selection
 from torchrl_suas.evaluation.sweep import run_evaluation
-from torchrl_suas.io.checkpoint import CheckpointError, load_checkpoint
+from torchrl_suas.io.checkpoint import CheckpointError, load_checkpoint, run_checkpoints
 from torchrl_suas.runs.config import ConfigError, one_line, parse_config, to_dict
 from torchrl_suas.runs.run_folder import holds_run
 from torchrl_suas.runs.stages import run_stage
@@ -176,3 +179,29 @@ def evaluation_stage(name: str, folder: Path, policies: dict[str, str], teacher:
                        verify=lambda record: None if (folder / "episodes.csv").is_file() else "episodes.csv is missing")
     return {**record, "result": {**record["result"], "summary_csv": str(folder / "summary.csv"),
                                  "episodes_csv": str(folder / "episodes.csv")}}
+
+
+def selection_stage(name: str, folder: Path, run_folder: Path, teacher: str, settings: dict[str, Any],
+                    common: dict[str, Any], max_delay: float = 60.0, log=print, progress=None) -> dict:
+    """Checkpoint selection on validation traffic (:mod:`torchrl_suas.evaluation.selection`) of the
+    training run in ``run_folder``: the :func:`evaluation_stage` of its checkpoints in
+    ``<folder>/validation`` (``settings`` and ``common`` as there; up to date when its checkpoints'
+    contents and config are), then the rule, written to ``<folder>/selection.csv`` / ``.md``.
+
+    Returns the sweep's record with ``result["checkpoint"]`` the chosen checkpoint,
+    ``result["selected_iteration"]`` its iteration and ``result["fallback"]`` whether no candidate met
+    ``max_delay``."""
+    folder = Path(folder)
+    found = run_checkpoints(run_folder)
+    if not found:
+        raise CheckpointError(f"{run_folder}: no checkpoints/iter_*.pt nor checkpoints/final.pt to select from")
+    policies = {candidate_label(iteration): str(path) for iteration, path in found}
+    record = evaluation_stage(name, folder / "validation", policies, teacher, settings, common, log=log,
+                              progress=progress)
+    chosen, fallback, _ = write_selection(folder, run_folder, common["eval_seed"], found,
+                                          read_results_csv(folder / "validation" / "strongest.csv"), max_delay)
+    log(f"[{name}] chose iteration {chosen['iteration']} of {run_folder} (validation score {chosen['score']:.3f}"
+        f"{'; no candidate met the delay bound' if fallback else ''})")
+    return {**record, "result": {**record["result"], "checkpoint": chosen["path"],
+                                 "selected_iteration": chosen["iteration"], "fallback": fallback,
+                                 "selection_csv": str(folder / "selection.csv")}}

@@ -10,8 +10,9 @@ The stages, folders and records are those of :func:`~torchrl_suas.experiments.re
    as a dependency, so Ray starts them once their teacher is trained, and everything else runs in
    parallel as far as the cluster's CPUs allow (critical path: one nominal, then one robust training);
 3. writes each training stage's record (``stage.json``) when its task returns, and runs a seed's
-   sweep (:func:`~torchrl_suas.experiments.pipeline.evaluation_stage`, whose rollout chunks are Ray
-   tasks too) once all of that seed's trainings are recorded.
+   checkpoint selection (with ``selection.enabled``) and sweep
+   (:func:`~torchrl_suas.experiments.pipeline.evaluation_stage`, whose rollout chunks are Ray tasks
+   too) once all of that seed's trainings are recorded.
 
 Files. A training task writes its checkpoints and logs into its stage folder under the run folder,
 and the robust tasks read their teacher's checkpoint from there; a task whose worker process dies is
@@ -34,7 +35,15 @@ from torchrl_suas.experiments.pipeline import (
     training_record,
     training_spec,
 )
-from torchrl_suas.experiments.reproduction import POLICIES, evaluation_args, log, phase2_common, phase2_jobs, train_common
+from torchrl_suas.experiments.reproduction import (
+    POLICIES,
+    evaluation_args,
+    log,
+    phase2_common,
+    phase2_jobs,
+    select_stages,
+    train_common,
+)
 from torchrl_suas.runs.config import parse_config
 from torchrl_suas.runs.ray_backend import ray_session, submit, task_threads
 from torchrl_suas.runs.stages import record_stage, up_to_date
@@ -136,8 +145,10 @@ def run_seeds_on_ray(cfg, root: Path, seeds: list[int], given: dict[int, dict[st
 
         results: dict[int, tuple[list[dict], dict]] = {}
 
-        def finish(seed: int) -> None:  # all of the seed's trainings are recorded: its sweep
+        def finish(seed: int) -> None:  # all of the seed's trainings are recorded: its selection, its sweep
             records = [t.record for t in tasks[seed]]
+            records += select_stages(cfg, root, seed, [t.name for t in tasks[seed] if t.recipe == "robust"],
+                                     checkpoints[seed], progress)
             records.append(evaluation_stage(f"seed{seed}/eval", root / f"seed{seed}" / "eval",
                                             *evaluation_args(cfg, seed, checkpoints[seed], policies), log=log,
                                             progress=progress))

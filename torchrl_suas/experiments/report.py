@@ -38,7 +38,7 @@ from torchrl_suas.pretrained import info, shipped_name, training_log
 from torchrl_suas.transforms import airspace_spoof_transform
 
 __all__ = ["PAPER_CLAIMS", "ci_table", "claims_section", "combine_seeds", "figure_1", "figure_3", "figure_4",
-           "figure_5", "main", "read_results_csv", "results_table", "robustness_section", "shipped_section",
+           "figure_5", "main", "read_results_csv", "results_table", "robustness_section", "selection_section", "shipped_section",
            "versions", "wide_table", "write_report", "write_results_csv"]
 
 
@@ -152,6 +152,20 @@ def shipped_section(names) -> str:
             "| policy | training-loop wall-clock [s] | note | command |\n|---|---|---|---|\n" + "\n".join(rows) + "\n\n")
 
 
+def selection_section(stages: list[dict]) -> str:
+    """The chosen checkpoint of every checkpoint-selection stage among ``stages`` ("" if none)."""
+    chosen = [s for s in stages if "selected_iteration" in s["result"]]
+    rows = [f"| {s['stage']} | {s['result']['selected_iteration']} | `{s['result']['checkpoint']}` | "
+            f"{'no: chosen among all' if s['result']['fallback'] else 'yes'} | `{s['result']['selection_csv']}` |"
+            for s in chosen]
+    return ("## Checkpoint selection on validation traffic\n\n"
+            "The sweep evaluates each phase-2 policy's checkpoint chosen by the rule of "
+            "`torchrl_suas.evaluation.selection` (the fewest NMACs under the strongest validation attack among "
+            "the efficient candidates).\n\n"
+            "| stage | chosen iteration | checkpoint | an efficient candidate existed | scores |\n|---|---|---|---|---|\n"
+            + "\n".join(rows) + "\n\n") if chosen else ""
+
+
 def write_report(run_dir: Path, summary: list[dict], stages: list[dict], config_yaml: str, command: str,
                  figures: dict[str, Path], shipped=(), robustness: str = "") -> Path:
     """``report.md``: figures, tables, config, commands, versions, wall-clock per stage, paper claims
@@ -186,7 +200,7 @@ Versions: {versions()}
 {claims_section(summary)}
 
 {robustness}
-## Stages (wall-clock seconds on this machine, when each stage ran)
+{selection_section(stages)}## Stages (wall-clock seconds on this machine, when each stage ran)
 
 | stage | wall-clock [s] | command |
 |---|---|---|
