@@ -58,7 +58,7 @@ def test_the_preset_trains_and_selects_as_the_shipped_selected_runs():
     assert shipped_seeds("tuned_warm_d005_sel") == list(range(10))
     assert cfg.resolved_selection() == {**SELECTION_DEFAULTS, "enabled": True}
     where = ("run_dir", "resume", "threads", "progress")
-    for k in (0, 3, 7):
+    for k in range(10):
         teacher = "nominal_tuned" + (f"_seed{k}" if k else "")
         for name in ("robust", "neither"):
             meta = json.loads(shipped_path(f"{name}_warm_d005_sel_tuned" + (f"_seed{k}" if k else ""))

@@ -1,4 +1,4 @@
-"""``torchrl-suas reproduce preset=<quick|paper>``: the paper's experiments end to end, restartable.
+"""``torchrl-suas reproduce preset=<name>``: the paper's experiments end to end, restartable.
 
 Stages, per training seed, each in its own folder under the run folder and skipped when its
 outputs exist and match its config hash (:mod:`torchrl_suas.runs.stages`):
@@ -7,9 +7,12 @@ outputs exist and match its config hash (:mod:`torchrl_suas.runs.stages`):
 2. ``seed<k>/robust``: phase 2, Algorithm 1 (``robust`` recipe, teacher = stage 1);
 3. ``seed<k>/<variant>``: the ablations ``inv_only``, ``anchor_only``, ``neither`` (``full`` is
    stage 2, not trained again);
-4. ``seed<k>/eval``: the evaluation sweep of all five policies over the R grid, attacked by the
+4. ``seed<k>/select_<name>`` (with ``selection.enabled``, e.g. ``preset=tuned_warm_d005_sel``): each
+   phase-2 run's checkpoints swept on validation traffic, and the one the rule of
+   :mod:`torchrl_suas.evaluation.selection` chooses replaces its final checkpoint in the sweep;
+5. ``seed<k>/eval``: the evaluation sweep of all five policies over the R grid, attacked by the
    first-order adversary of the nominal teacher's critic;
-5. figures (Figs. 1, 3, 4, 5; with ``suite=strongest`` also the strongest attack across seeds),
+6. figures (Figs. 1, 3, 4, 5; with ``suite=strongest`` also the strongest attack across seeds),
    ``results.csv`` / ``results.md`` and ``report.md`` in the run folder.
 
 Running the same command again after an interruption continues where it stopped: finished stages
