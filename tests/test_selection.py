@@ -137,18 +137,20 @@ def test_the_tool_evaluates_every_checkpoint_on_validation_traffic_and_prints_th
     assert (tmp_path / "fig.png").stat().st_size > 0
     assert curves.main(["--out", str(tmp_path / "fig2.png"), f"seed0={tmp_path}"]) == 2
     assert "no validation/summary.csv" in capsys.readouterr().err
-    # a second call reuses the finished validation sweep; a run with other checkpoints is refused
-    assert tool.main(args) == 0
-    capsys.readouterr()
-    (run_dir / "checkpoints" / "iter_000002.pt").unlink()
-    assert tool.main(args) == 2
-    assert "delete" in capsys.readouterr().err
-    assert tool.main(["--run", str(tmp_path / "missing"), *args[2:]]) == 2
-    assert "has no checkpoints" in capsys.readouterr().err
     # the split-half study reads the validation sweep's episodes (2 here: halves of one episode)
     assert load_tool("selection_reliability").main(["--splits", "2", f"seed0={tmp_path / 'sel'}",
                                                 "--held-out", f"seed0={tmp_path / 'sel'}"]) == 0
     assert "transfer: held-out scores of the validation choice" in capsys.readouterr().out
+    # a second call reuses the finished validation sweep; a run with other checkpoints is swept again
+    assert tool.main(args) == 0
+    assert "up to date" in capsys.readouterr().err
+    (run_dir / "checkpoints" / "iter_000002.pt").unlink()
+    assert tool.main(args) == 0
+    assert "the recorded config differs" in capsys.readouterr().err
+    with (tmp_path / "sel" / "selection.csv").open() as f:
+        assert [int(r["iteration"]) for r in csv.DictReader(f)] == [4]
+    assert tool.main(["--run", str(tmp_path / "missing"), *args[2:]]) == 2
+    assert "has no checkpoints" in capsys.readouterr().err
 
 
 # ------------------------------------------------------------ the split-half study of the rule

@@ -10,10 +10,12 @@ takes the strongest of its attacks per cell), greedy and sampled, on the validat
     python tools/select_checkpoint.py --run /work/runs/wv-seed2 --teacher nominal_tuned_seed2 \\
         --eval-seed 72000 --episodes 16 --corruption-probs 0 0.95 --out /work/runs/sel/wv-seed2
 
-writes ``<out>/validation/`` (the evaluate run folder; an interrupted one is resumed),
-``<out>/selection.csv`` (one row per candidate; ``chosen`` marks the choice) and
-``<out>/selection.md``, and prints the chosen checkpoint's path on its last line. ``--set key=value`` passes further ``evaluate`` overrides.
-Bad input: one line naming the argument or file, exit 2.
+It runs the selection stage of ``reproduce`` (``torchrl_suas.experiments.pipeline.selection_stage``)
+on one run: it writes ``<out>/validation/`` (the evaluate run folder: an interrupted sweep is resumed,
+a finished one of the same checkpoints and config is reused, one of other checkpoints is swept
+again), ``<out>/selection.csv`` (one row per candidate; ``chosen`` marks the choice) and
+``<out>/selection.md``, and prints the chosen checkpoint's path on its last line. ``--set key=value``
+passes further ``evaluate`` overrides. Bad input: one line naming the argument or file, exit 2.
 """
 
 from __future__ import annotations
@@ -22,11 +24,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from torchrl_suas.analysis.tables import read_results_csv
-from torchrl_suas.evaluation.selection import candidate_overrides, write_selection
+from torchrl_suas.experiments.pipeline import selection_stage
 from torchrl_suas.io.checkpoint import CheckpointError, run_checkpoints
-from torchrl_suas.recipes import evaluate
-from torchrl_suas.runs.config import ConfigError, parse_config
+from torchrl_suas.runs.config import ConfigError
 
 
 def run_candidates(run: Path) -> list[tuple[int, Path]]:
@@ -39,18 +39,6 @@ def run_candidates(run: Path) -> list[tuple[int, Path]]:
     if not found:
         raise ValueError(f"--run: {run} has no checkpoints/iter_*.pt nor checkpoints/final.pt")
     return found
-
-
-def validation_overrides(found: list[tuple[int, Path]], folder: Path, args) -> list[str]:
-    """The ``evaluate`` overrides of the validation sweep of the candidates ``found``."""
-    overrides = [*candidate_overrides(found),
-                 f"corruption_probs=[{','.join(str(r) for r in args.corruption_probs)}]",
-                 f"attacks={args.attacks}", "action_modes=[greedy,sampled]", f"episodes={args.episodes}",
-                 f"eval_seed={args.eval_seed}", f"teacher={args.teacher}", f"workers={args.workers}",
-                 f"threads={args.threads}", "plot=false", f"progress={str(args.progress).lower()}",
-                 f"run_dir={folder}", *args.set]
-    partial = (folder / "config.yaml").is_file() and not (folder / "strongest.csv").is_file()
-    return overrides + ([f"resume={folder}"] if partial else [])
 
 
 def main(argv=None) -> int:
@@ -70,28 +58,23 @@ def main(argv=None) -> int:
     parser.add_argument("--set", nargs="*", default=[], help="further evaluate overrides key=value")
     args = parser.parse_args(argv)
     try:
-        found = run_candidates(args.run)
+        run_candidates(args.run)
     except ValueError as err:
         print(err, file=sys.stderr)
         return 2
-    folder = args.out / "validation"
-    if not (folder / "strongest.csv").is_file():
-        try:
-            cfg = parse_config(evaluate.EvalConfig, validation_overrides(found, folder, args))
-        except ConfigError as err:
-            print(err, file=sys.stderr)
-            return 2
-        evaluate.run(cfg)
+    sweep = {"episodes": args.episodes, "corruption_probs": args.corruption_probs, "attacks": args.attacks,
+             "action_modes": ["greedy", "sampled"], "plot": False}
+    common = {"eval_seed": args.eval_seed, "workers": args.workers, "threads": args.threads,
+              "progress": args.progress, **dict(item.partition("=")[::2] for item in args.set)}
     try:
-        chosen, _, table = write_selection(args.out, args.run, args.eval_seed, found,
-                                           read_results_csv(folder / "strongest.csv"), args.max_delay)
-    except ValueError as err:
-        print(f"{folder / 'strongest.csv'}: {err}: delete {folder} to evaluate them again", file=sys.stderr)
+        record = selection_stage("select", args.out, args.run, args.teacher, sweep, common, args.max_delay,
+                                 log=lambda msg: print(msg, file=sys.stderr))
+    except ConfigError as err:
+        print(err, file=sys.stderr)
         return 2
-    print(table)
-    print(chosen["path"])
+    print((args.out / "selection.md").read_text())
+    print(record["result"]["checkpoint"])
     return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())

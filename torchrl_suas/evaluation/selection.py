@@ -5,9 +5,10 @@ to checkpoint (``docs/training-dynamics.md``). :func:`select` picks, among a run
 checkpoints and its final one (:func:`~torchrl_suas.io.checkpoint.run_checkpoints`), the one with
 the fewest NMAC events under the strongest attack on *validation* traffic: an ``eval_seed`` whose
 airspaces the test sweep never meets, so that the test sweep of the chosen checkpoint stays an
-unbiased estimate of its safety. ``tools/select_checkpoint.py`` runs the validation sweep (the
-``evaluate`` recipe over :func:`candidate_overrides`, by default ``attacks=strongest``) and applies
-the rule; ``tools/selection_reliability.py`` measures how far its choice holds on held-out episodes.
+unbiased estimate of its safety. ``reproduce``'s selection stage
+(:func:`torchrl_suas.experiments.pipeline.selection_stage`, also ``tools/select_checkpoint.py``)
+runs the validation sweep (the ``evaluate`` recipe over the run's checkpoints) and applies the
+rule; ``tools/selection_reliability.py`` measures how far its choice holds on held-out episodes.
 
 The rule, on the sweep's ``strongest.csv`` rows (one per candidate, R and action mode; candidates
 labelled ``it<iteration>``):

@@ -292,7 +292,7 @@ def select_stages(cfg, root: Path, seed: int, names, checkpoints: dict[str, str]
     if not sel["enabled"]:
         return []
     sweep = {"episodes": sel["episodes"], "corruption_probs": sel["corruption_probs"], "attacks": sel["attacks"],
-             "action_modes": ["greedy", "sampled"]}
+             "action_modes": ["greedy", "sampled"], "plot": False}
     common = _sweep_common(cfg, sel["eval_seed"] + EVAL_SEED_STRIDE * seed)
     folder, records = Path(root) / f"seed{seed}", []
     for name in names:
