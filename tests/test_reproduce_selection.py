@@ -48,18 +48,21 @@ def test_reproduce_sweeps_the_checkpoint_chosen_on_validation_traffic(tmp_path):
 
 def test_the_preset_trains_and_selects_as_the_shipped_selected_runs():
     """``tuned_warm_d005_sel`` is the procedure of the shipped ``<policy>_warm_d005_sel_tuned[_seed<k>]``:
-    the same phase-2 configs (up to where they ran) and the validation sweep their ``command`` records."""
+    the same phase-2 configs (up to where they ran). Seeds 0-9 were trained by ``robust`` and selected
+    by ``tools/select_checkpoint.py`` with the validation sweep their ``command`` records; later seeds by
+    ``reproduce preset=tuned_warm_d005_sel`` itself (teacher: the run's own phase-1 stage)."""
     from torchrl_suas.experiments.pipeline import PHASES, training_overrides
     from torchrl_suas.experiments.reproduction import SELECTION_DEFAULTS, phase2_common, phase2_jobs, shipped_seeds
     from torchrl_suas.pretrained import shipped_path
 
     cfg = parse_config(ReproduceConfig, ["preset=tuned_warm_d005_sel"])
     schema = PHASES["robust"][0]
-    assert shipped_seeds("tuned_warm_d005_sel") == list(range(10))
+    seeds = shipped_seeds("tuned_warm_d005_sel")
+    assert seeds[:10] == list(range(10)) and len(seeds) > 10
     assert cfg.resolved_selection() == {**SELECTION_DEFAULTS, "enabled": True}
-    where = ("run_dir", "resume", "threads", "progress")
-    for k in range(10):
+    for k in seeds:
         teacher = "nominal_tuned" + (f"_seed{k}" if k else "")
+        where = ("run_dir", "resume", "threads", "progress") + (("teacher",) if k >= 10 else ())
         for name in ("robust", "neither"):
             meta = json.loads(shipped_path(f"{name}_warm_d005_sel_tuned" + (f"_seed{k}" if k else ""))
                               .with_suffix(".json").read_text())
@@ -69,8 +72,13 @@ def test_the_preset_trains_and_selects_as_the_shipped_selected_runs():
             assert {f: v for f, v in stage.items() if f not in where} == \
                 {f: v for f, v in shipped.items() if f not in where}, (k, name)
             command = meta["command"].replace("'", "")
-            assert (f"--teacher {teacher} --eval-seed {70_000 + 1000 * k} --episodes 16 --corruption-probs 0 0.95 "
-                    "--attacks [first_order@teacher,first_order@policy_critic]") in command, (k, name)
+            if k < 10:
+                assert (f"--teacher {teacher} --eval-seed {70_000 + 1000 * k} --episodes 16 --corruption-probs 0 "
+                        "0.95 --attacks [first_order@teacher,first_order@policy_critic]") in command, (k, name)
+            else:
+                assert command.startswith(f"torchrl-suas reproduce preset=tuned_warm_d005_sel seeds=[{k}] ")
+                assert shipped["teacher"].endswith(f"seed{k}/nominal/checkpoints/final.pt")
+                assert f"chosen by its stage seed{k}/select_{name}" in command
 
 
 def test_the_stage_plan_of_the_preset_by_hand():
