@@ -1,5 +1,5 @@
 #!/bin/bash
-# Issue 13: the preset tuned_warm_d005_sel end to end on five held-out training seeds (10-14), by the one
+# Issue 13: the preset tuned_warm_d005_sel end to end on four held-out training seeds (10-13), by the one
 # command a user runs: reproduce trains the tuned teacher, the warm-started robust stage and its neither control
 # with the delay term, selects each phase-2 run's checkpoint on validation traffic (eval seed 70000 + 1000 k) and
 # sweeps the chosen ones under the issue's protocol (the strongest-attack suite, greedy and sampled, R in SUITE_GRID,
@@ -12,8 +12,11 @@
 # size as the five-seed studies (a sign-flip test over five seeds has p >= 0.0625): they test whether those ten-seed
 # estimates hold when the procedure is rerun by the library's pipeline instead of the tools, and they join the pooled
 # rows (fifteen seeds). Seeds 10-12 were started first; 13 and 14 were added once the first seed's run showed the
-# time per seed (about 20 min), before any of their results.
-for K in 10 11 12 13 14; do
+# time per seed (about 20 min), before any of their results. Seed 14 was then stopped before it started, unseen:
+# at the time per seed measured on seeds 11 and 12 (28-40 min beside the session's other work) it would have ended
+# too late in the session to be analysed. So four held-out seeds (a sign-flip test over four has p >= 0.125), and
+# fourteen pooled.
+for K in 10 11 12 13; do
   torchrl-suas reproduce preset=tuned_warm_d005_sel "seeds=[$K]" suite=strongest episodes=50 workers=2 \
     progress=false run_dir=wds-seed$K
 done
@@ -26,7 +29,7 @@ done
 # and seed<K>/report.md (the run's report: stage wall-clocks and commands). In the copies of the test sweeps the
 # labels robust and neither are renamed warm_d005_sel and neither_warm_d005_sel, the names of the same procedure's
 # sweeps on seeds 0-9, so that the pooled commands below can join them (nothing else is changed):
-for K in 10 11 12 13 14; do
+for K in 10 11 12 13; do
   mkdir -p seed$K/eval && for f in config.yaml episodes.csv summary.csv strongest.csv; do
     cp wds-seed$K/seed$K/eval/$f seed$K/eval/; done
   python - seed$K/eval <<'PY'
@@ -47,11 +50,11 @@ PY
 done
 
 D=docs/results
-# 1. the five held-out seeds alone: the stage and its control against their teachers and each other
-python tools/headline.py $D/tuned-warm-d005-sel-seeds10-14 --robust neither_warm_d005_sel --vs warm_d005_sel --per-seed --power 1
-python tools/headline.py $D/tuned-warm-d005-sel-seeds10-14 --robust warm_d005_sel --vs neither_warm_d005_sel --per-seed --power 1
-# 2. fifteen seeds, the first 50 episodes of every cell: the scoreboard rows
+# 1. the four held-out seeds alone: the stage and its control against their teachers and each other
+python tools/headline.py $D/tuned-warm-d005-sel-seeds10-13 --robust neither_warm_d005_sel --vs warm_d005_sel --per-seed --power 1
+python tools/headline.py $D/tuned-warm-d005-sel-seeds10-13 --robust warm_d005_sel --vs neither_warm_d005_sel --per-seed --power 1
+# 2. fourteen seeds, the first 50 episodes of every cell: the scoreboard rows
 python tools/scoreboard.py $D/scoreboard.yaml --only warm_d005_sel neither_warm_d005_sel
-# 3. seed by seed, the KL-term test over fifteen seeds
-python tools/pooled_pairs.py --pair warm_d005_sel=$D/robust-warm-d005-sel-strongest-100,$D/warm-d005-sel-seeds5-9,$D/tuned-warm-d005-sel-seeds10-14 \
-  neither_warm_d005_sel=$D/neither-warm-d005-sel-strongest-100,$D/warm-d005-sel-seeds5-9,$D/tuned-warm-d005-sel-seeds10-14
+# 3. seed by seed, the KL-term test over fourteen seeds
+python tools/pooled_pairs.py --pair warm_d005_sel=$D/robust-warm-d005-sel-strongest-100,$D/warm-d005-sel-seeds5-9,$D/tuned-warm-d005-sel-seeds10-13 \
+  neither_warm_d005_sel=$D/neither-warm-d005-sel-strongest-100,$D/warm-d005-sel-seeds5-9,$D/tuned-warm-d005-sel-seeds10-13
