@@ -4,7 +4,7 @@
 # pooled (the teachers' sweeps first: tuned-strongest-100 for seeds 0-4, tuned-seeds5-9 for seeds 5-9), `add` the
 # sweeps of the same traffic that join them, `control` the matched procedure without the KL terms, `episodes` the
 # first N episodes of every cell where sweeps of 100 and 50 episodes are pooled. `_sel`: the checkpoint chosen on
-# validation traffic (tools/select_checkpoint.py); otherwise the final checkpoint.
+# validation traffic (tools/select_checkpoint.py, or reproduce's selection stage); otherwise the final checkpoint.
 stages:
   - {policy: robust, control: neither, seeds: [paper-strongest-5], note: "paper preset (16 episodes per R)"}
   - {policy: robust, control: neither, seeds: [tuned-strongest-100], note: "tuned preset, robust_tuned"}
@@ -47,6 +47,17 @@ stages:
   - {policy: neither_warm_d005_sel, seeds: [tuned-strongest-100, tuned-seeds5-9], episodes: 50,
      add: [neither-warm-d005-sel-strongest-100, warm-d005-sel-seeds5-9],
      note: "warm start, selected, no KL terms, ten seeds"}
+  - {policy: warm_d005_sel, control: neither_warm_d005_sel, seeds: [tuned-warm-d005-sel-seeds10-13],
+     note: "warm start, selected, held-out seeds 10-13 (reproduce preset=tuned_warm_d005_sel)"}
+  - {policy: neither_warm_d005_sel, seeds: [tuned-warm-d005-sel-seeds10-13],
+     note: "warm start, selected, no KL terms, held-out seeds 10-13"}
+  - {policy: warm_d005_sel, control: neither_warm_d005_sel, episodes: 50,
+     seeds: [tuned-strongest-100, tuned-seeds5-9, tuned-warm-d005-sel-seeds10-13],
+     add: [robust-warm-d005-sel-strongest-100, neither-warm-d005-sel-strongest-100, warm-d005-sel-seeds5-9],
+     note: "warm start, selected, fourteen seeds"}
+  - {policy: neither_warm_d005_sel, episodes: 50, seeds: [tuned-strongest-100, tuned-seeds5-9, tuned-warm-d005-sel-seeds10-13],
+     add: [neither-warm-d005-sel-strongest-100, warm-d005-sel-seeds5-9],
+     note: "warm start, selected, no KL terms, fourteen seeds"}
   - {policy: warm_d005_k15, control: neither_warm_d005_k15, seeds: [tuned-strongest-100],
      add: [warm-d005-k15-sel-strongest-100/last, neither-warm-d005-k15-sel-strongest-100/last],
      note: "warm start, 1.5x training box (kappa_scale=1.5)"}

@@ -4,7 +4,7 @@
 # metric includes it) and a checkpoint every 10 iterations, each stage's checkpoint chosen on
 # validation traffic (the rule of torchrl_suas.evaluation.selection with the defaults of
 # SELECTION_DEFAULTS); phase 1 is the tuned preset's (its teachers are nominal_tuned*). The shipped
-# policies are the selected runs of that section (training seeds 0-9).
+# policies are the selected runs of that section (training seeds 0-9) and this preset's own runs on seeds 10-13.
 base: tuned
 robust_train: {warm_start: true, checkpoint_every: 10, env: {lambda_delay: 0.005}}
 selection: {enabled: true}
