@@ -11,8 +11,8 @@
 # 0.44 / 0.46, with P(stage < control) 0.41 / 0.46 at R = 0.95. Five held-out seeds are a replication of the same
 # size as the five-seed studies (a sign-flip test over five seeds has p >= 0.0625): they test whether those ten-seed
 # estimates hold when the procedure is rerun by the library's pipeline instead of the tools, and they join the pooled
-# rows (fifteen seeds). Seeds 10-12 were started first; 13 and 14 were added once the first seed's run showed the
-# time per seed (about 20 min), before any of their results. Seed 14 was then stopped before it started, unseen:
+# rows (fifteen seeds). Seeds 10-12 were started first; 13 and 14 were added once the first seed's run suggested
+# about 20 min per seed (an under-estimate: 28-35 min were measured), before any of their results. Seed 14 was then stopped before it started, unseen:
 # at the time per seed measured on seeds 11 and 12 (28-40 min beside the session's other work) it would have ended
 # too late in the session to be analysed. So four held-out seeds (a sign-flip test over four has p >= 0.125), and
 # fourteen pooled.
