@@ -33,12 +33,9 @@ def run_candidates(run: Path) -> list[tuple[int, Path]]:
     """The checkpoints of run folder ``run`` (``run_checkpoints``); a ValueError naming ``--run`` if a
     checkpoint cannot be read or there is none."""
     try:
-        found = run_checkpoints(run)
+        return run_checkpoints(run, required=True)
     except CheckpointError as err:
         raise ValueError(f"--run: {err}") from None
-    if not found:
-        raise ValueError(f"--run: {run} has no checkpoints/iter_*.pt nor checkpoints/final.pt")
-    return found
 
 
 def main(argv=None) -> int:
@@ -57,11 +54,6 @@ def main(argv=None) -> int:
     parser.add_argument("--progress", action="store_true")
     parser.add_argument("--set", nargs="*", default=[], help="further evaluate overrides key=value")
     args = parser.parse_args(argv)
-    try:
-        run_candidates(args.run)
-    except ValueError as err:
-        print(err, file=sys.stderr)
-        return 2
     sweep = {"episodes": args.episodes, "corruption_probs": args.corruption_probs, "attacks": args.attacks,
              "action_modes": ["greedy", "sampled"], "plot": False}
     common = {"eval_seed": args.eval_seed, "workers": args.workers, "threads": args.threads,
@@ -69,12 +61,16 @@ def main(argv=None) -> int:
     try:
         record = selection_stage("select", args.out, args.run, args.teacher, sweep, common, args.max_delay,
                                  log=lambda msg: print(msg, file=sys.stderr))
+    except CheckpointError as err:
+        print(f"--run: {err}", file=sys.stderr)
+        return 2
     except ConfigError as err:
         print(err, file=sys.stderr)
         return 2
     print((args.out / "selection.md").read_text())
     print(record["result"]["checkpoint"])
     return 0
+
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -112,12 +112,12 @@ def selection_table(scores: Sequence[dict], chosen: dict, fallback: bool, max_de
 
 
 def write_selection(out: Path, run: str | Path, eval_seed: int, found: Sequence[tuple[int, Path]],
-                    strongest: Sequence[dict], max_delay: float = 60.0) -> tuple[dict, bool, str]:
+                    strongest: Sequence[dict], max_delay: float = 60.0) -> tuple[dict, bool]:
     """Apply the rule to the validation sweep ``strongest`` (its ``strongest.csv`` rows) of the
     checkpoints ``found`` of run folder ``run``; write ``<out>/selection.csv`` (one row per candidate,
     ``chosen`` marks the choice, ``path`` its checkpoint) and ``<out>/selection.md``.
 
-    Returns ``(the chosen row, fallback, the table)``; the chosen row's ``path`` is its checkpoint. A
+    Returns ``(the chosen row, fallback)``; the chosen row's ``path`` is its checkpoint. A
     sweep whose candidates are not the iterations ``found`` is a ValueError."""
     scores = validation_scores(strongest)
     if [row["iteration"] for row in scores] != [i for i, _ in found]:
@@ -129,9 +129,9 @@ def write_selection(out: Path, run: str | Path, eval_seed: int, found: Sequence[
         row.update(chosen=int(row is chosen), path=str(paths[row["iteration"]]))
     out = Path(out)
     write_csv(out / "selection.csv", scores)
-    table = selection_table(scores, chosen, fallback, max_delay)
-    (out / "selection.md").write_text(f"run: {run}\neval_seed: {eval_seed}\n\n{table}")
-    return chosen, fallback, table
+    (out / "selection.md").write_text(f"run: {run}\neval_seed: {eval_seed}\n\n"
+                                      f"{selection_table(scores, chosen, fallback, max_delay)}")
+    return chosen, fallback
 
 
 def selection_folders(items: Sequence[str], required: Sequence[str]) -> list[tuple[str, Path]]:

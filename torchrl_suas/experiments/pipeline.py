@@ -188,17 +188,16 @@ def selection_stage(name: str, folder: Path, run_folder: Path, teacher: str, set
     ``<folder>/validation`` (``settings`` and ``common`` as there; up to date when its checkpoints'
     contents and config are), then the rule, written to ``<folder>/selection.csv`` / ``.md``.
 
-    Returns the sweep's record with ``result["checkpoint"]`` the chosen checkpoint,
+    A run folder without checkpoints is a CheckpointError. Returns the sweep's record with
+    ``result["checkpoint"]`` the chosen checkpoint,
     ``result["selected_iteration"]`` its iteration and ``result["fallback"]`` whether no candidate met
     ``max_delay``."""
     folder = Path(folder)
-    found = run_checkpoints(run_folder)
-    if not found:
-        raise CheckpointError(f"{run_folder}: no checkpoints/iter_*.pt nor checkpoints/final.pt to select from")
+    found = run_checkpoints(run_folder, required=True)
     policies = {candidate_label(iteration): str(path) for iteration, path in found}
     record = evaluation_stage(name, folder / "validation", policies, teacher, settings, common, log=log,
                               progress=progress)
-    chosen, fallback, _ = write_selection(folder, run_folder, common["eval_seed"], found,
+    chosen, fallback = write_selection(folder, run_folder, common["eval_seed"], found,
                                           read_results_csv(folder / "validation" / "strongest.csv"), max_delay)
     log(f"[{name}] chose iteration {chosen['iteration']} of {run_folder} (validation score {chosen['score']:.3f}"
         f"{'; no candidate met the delay bound' if fallback else ''})")

@@ -153,16 +153,19 @@ def load_checkpoint(
     return payload
 
 
-def run_checkpoints(run_dir: str | os.PathLike) -> list[tuple[int, Path]]:
+def run_checkpoints(run_dir: str | os.PathLike, required: bool = False) -> list[tuple[int, Path]]:
     """``(iteration, path)`` of a run folder's periodic checkpoints (``checkpoints/iter_<n>.pt``) and
     its final one (``checkpoints/final.pt``, at the iteration its counters record), in training order.
-    A final checkpoint written at a periodic one's iteration holds the same weights and replaces it."""
+    A final checkpoint written at a periodic one's iteration holds the same weights and replaces it.
+    ``required``: a folder with neither is a :class:`CheckpointError` (else an empty list)."""
     found = sorted((int(m.group(1)), p) for p in Path(run_dir, "checkpoints").glob("iter_*.pt")
                    if (m := re.match(r"iter_(\d+)\.pt$", p.name)))
     final = Path(run_dir, "checkpoints", "final.pt")
     if final.is_file():
         iteration = int(load_checkpoint(final)["state"]["counters"]["iteration"])
         found = [(i, p) for i, p in found if i != iteration] + [(iteration, final)]
+    if required and not found:
+        raise CheckpointError(f"{run_dir} has no checkpoints/iter_*.pt nor checkpoints/final.pt")
     return found
 
 
