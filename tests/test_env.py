@@ -78,6 +78,7 @@ def test_aircraft_terminate_at_destination_and_free_slot():
     assert not nxt["agents", "mask"][0, 0]
     assert not nxt["done"][0, 0]
     assert nxt["episode", "completed_flights"][0] == 1
+    assert nxt["episode", "flight_hours"][0] == pytest.approx(1.0 / 3600)  # it flew the arrival step
 
 
 # ---------------------------------------------------------------- dynamics
@@ -308,6 +309,7 @@ def test_nmac_encounter_counts_once():
     assert ep["nmac_time"].item() == 10
     assert ep["los_events"].item() == 1
     assert ep["min_separation"].item() == pytest.approx(49.497, abs=1e-2)
+    assert ep["flight_hours"].item() == pytest.approx(2 * 10 * 1.0 / 3600)  # two aircraft, ten 1-s steps
 
 
 def test_nmac_reentry_counts_again():

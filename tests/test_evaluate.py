@@ -410,12 +410,12 @@ def test_pooled_pairs_checkpoints_by_hand(tmp_path, capsys):
     assert exit_.value.code == 2 and "--figure: needs --checkpoints" in capsys.readouterr().err
 
 
-def _hand_sweeps(root, nmac: dict, episodes: int = 4) -> None:
+def _hand_sweeps(root, nmac: dict, episodes: int = 4, hours: dict | None = None) -> None:
     """``root/seed<k>/eval/{config.yaml,episodes.csv,summary.csv}`` for training seeds 0 and 1, one attack:
     ``nmac[policy][R]`` NMAC events in every episode and mode, 10 s of delay, 20 completed flights, and
-    0.95 of no control's flights."""
+    0.95 of no control's flights; with ``hours``, ``hours[policy]`` flight hours in every episode."""
     header = "policy,train_seed,R,action_mode,attack,episode,nmac_events,min_separation,nmac_time,completed_flights," \
-             "mean_delay,los_events,mean_flight_time,spawned,deferrals\n"
+             "mean_delay,los_events,mean_flight_time,spawned,deferrals" + (",flight_hours\n" if hours else "\n")
     for seed in (0, 1):
         folder = root / f"seed{seed}" / "eval"
         folder.mkdir(parents=True)
@@ -424,7 +424,8 @@ def _hand_sweeps(root, nmac: dict, episodes: int = 4) -> None:
         for policy, by_r in nmac.items():
             for r, n in by_r.items():
                 for mode in ("greedy", "sampled"):
-                    rows += "".join(f"{policy},{seed},{r},{mode},first_order@teacher,{e},{n},100,0,20,10,0,400,22,0\n"
+                    extra = f",{hours[policy]}" if hours else ""
+                    rows += "".join(f"{policy},{seed},{r},{mode},first_order@teacher,{e},{n},100,0,20,10,0,400,22,0{extra}\n"
                                     for e in range(episodes))
                     summary += "".join(f"{policy},{r},{mode},{a},0.95\n" for a in ("first_order@teacher", "strongest"))
         (folder / "episodes.csv").write_text(rows)
@@ -455,6 +456,25 @@ def test_scoreboard_row_by_hand(tmp_path, capsys):
         spec.write_text(text)
         with pytest.raises(SystemExit) as exit_:
             tool.main([str(spec)])
+        assert exit_.value.code == 2 and message in capsys.readouterr().err
+
+
+def test_exposure_by_hand(tmp_path, capsys):
+    """``tools/exposure.py``: at R = 0.95 nominal has 6 NMAC events in 5 flight hours per episode and robust 2
+    in 4, so the per-episode ratio is 1/3 and the per-flight-hour ratio (2 / 4) / (6 / 5) = 0.42, each with
+    a degenerate CI; sweeps without ``flight_hours`` or without the R asked for are refused with exit 2."""
+    _hand_sweeps(tmp_path / "teachers", {"nominal": {0.0: 0, 0.95: 6}}, hours={"nominal": 5.0})
+    _hand_sweeps(tmp_path / "stage", {"robust": {0.0: 0, 0.95: 2}}, hours={"robust": 4.0})
+    tool = load_tool("exposure")
+    tool.main([str(tmp_path / "teachers"), "--add", str(tmp_path / "stage")])
+    rows = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| robust")]
+    assert [c.strip() for c in rows[0].strip("|").split("|")] == [
+        "robust", "greedy", "2", "4.00", "2.00", "0.50", "0.33 [0.33, 0.33]", "0.42 [0.42, 0.42]"]
+    _hand_sweeps(tmp_path / "old", {"nominal": {0.95: 1}})
+    for argv, message in (([str(tmp_path / "teachers"), "--r", "0.5"], "--r: no episodes at R = 0.5"),
+                          ([str(tmp_path / "old")], "has no flight_hours column")):
+        with pytest.raises(SystemExit) as exit_:
+            tool.main(argv)
         assert exit_.value.code == 2 and message in capsys.readouterr().err
 
 

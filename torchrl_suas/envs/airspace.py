@@ -343,6 +343,7 @@ class AirspaceEnv(EnvBase):
         flight_time = self.time[:, None] - self.spawn_time
         nominal = self.routes.length[self.route] / cfg.cruise_speed
         self.metrics.record_arrivals(arrived, flight_time, nominal)
+        self.metrics.record_airborne(acted, cfg.dt)
         out = self._output(obs, row_mask, reward=rew, terminated=arrived)
         self._last_obs = out
         return out

@@ -12,6 +12,8 @@ an episode is that episode's figure.
   no-conflict flight at cruise speed in calm air); NaN while no flight has completed.
 - ``spawned`` and ``deferrals``: arrivals that found no free slot (each deferred arrival counts
   once; it spawns as soon as a slot frees).
+- ``flight_hours``: aircraft-hours airborne (each aircraft counts ``dt`` for every step it flies), the
+  exposure behind a rate such as NMAC events per flight hour, ``nmac_events / flight_hours``.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ METRIC_NAMES = (
     "mean_delay",
     "spawned",
     "deferrals",
+    "flight_hours",
 )
 
 
@@ -36,7 +39,7 @@ class SafetyMetrics:
     """Accumulators for :data:`METRIC_NAMES`, plus the per-pair encounter state ``[B, N, N]``."""
 
     _COUNTERS = ("nmac_events", "nmac_time", "los_events", "completed_flights", "flight_time_sum",
-                 "delay_sum", "spawned", "deferrals")
+                 "delay_sum", "spawned", "deferrals", "flight_hours")
 
     def __init__(self, batch: int, n_slots: int, device: torch.device):
         zeros = lambda: torch.zeros(batch, device=device)  # noqa: E731
@@ -74,6 +77,10 @@ class SafetyMetrics:
         self.counters["flight_time_sum"] += (flight_time * arrived_f).sum(1)
         self.counters["delay_sum"] += ((flight_time - nominal_time) * arrived_f).sum(1)
 
+    def record_airborne(self, airborne: torch.Tensor, dt: float) -> None:
+        """``airborne [B, N]``: the aircraft that flew this step of ``dt`` seconds."""
+        self.counters["flight_hours"] += airborne.sum(1) * (dt / 3600.0)
+
     def record_spawns(self, spawned: torch.Tensor, newly_deferred: torch.Tensor) -> None:
         self.counters["spawned"] += spawned.sum(1)
         self.counters["deferrals"] += newly_deferred.sum(1)
@@ -94,6 +101,7 @@ class SafetyMetrics:
                 "mean_delay": torch.where(done > 0, c["delay_sum"] / safe, nan),
                 "spawned": c["spawned"].clone(),
                 "deferrals": c["deferrals"].clone(),
+                "flight_hours": c["flight_hours"].clone(),
             },
             batch_size=batch_size,
         )
