@@ -1,0 +1,29 @@
+#!/bin/bash
+# Issue 13: the warm-start stage with the delay term at 2x the phase-2 budget (4e6 agent-transitions, about 163
+# iterations), a checkpoint every 10 iterations, and the selection rule of robust-warm-d005-sel-strongest-100, training
+# seeds 0-4. Written before any of its results:
+#   question: selection picks the safest checkpoint on validation traffic, and along the 1x runs the NMACs under attack
+#   swing by up to 3.6x between checkpoints; a run twice as long offers twice the candidates and more training under
+#   attack. Is the selected 2x stage safer than the selected 1x stage (warm_d005_sel) at R = 0.95 under the strongest
+#   attack, in both modes (P(x2 < 1x) with its nested-bootstrap CI, and seed by seed)? Its IQM ratio to the teachers
+#   against the target 1/3, its low-R cells and its delay are read as for every row of the scoreboard.
+#   Test sweep: 100 episodes per R, the traffic of tuned-strongest-100 (the issue's protocol).
+# Written after the plan changed, before the 100-episode sweeps: the first plan evaluated 50 episodes per R and called
+# them "the first 50 of the traffic of tuned-strongest-100". They are not: all (R, episode) airspaces of a sweep are one
+# batched rollout, and its traffic depends on the batch size, so a 50-episode sweep meets other airspaces (headline.py
+# refuses to join it). Seed 0's 50-episode sweep had finished (1.96 greedy / 3.56 sampled NMAC/episode at R = 0.95) and
+# was seen before the switch; it is not used. The question and analyses are unchanged.
+# Code: 717e918 trained all five runs and selected seeds 0-2; fb42b44 (the same training and evaluation code plus the
+# flight_hours metric) selected seeds 3-4 and ran every test sweep. One thread per job, two jobs at a time (a two-lane
+# queue over the tasks below).
+for K in 0 1 2 3 4; do
+  TEACHER=nominal_tuned_seed$K; [ $K = 0 ] && TEACHER=nominal_tuned
+  torchrl-suas robust run_dir=x2-seed$K seed=$K threads=1 progress=false entropy_coeff=0.01 checkpoint_every=10 \
+    teacher=$TEACHER warm_start=true env.lambda_delay=0.005 total_agent_transitions=4000000
+  python tools/select_checkpoint.py --run x2-seed$K --teacher $TEACHER --eval-seed $((70000 + 1000 * K)) \
+    --episodes 16 --corruption-probs 0 0.95 --attacks '[first_order@teacher,first_order@policy_critic]' \
+    --workers 1 --threads 1 --out sel/x2-seed$K
+  torchrl-suas evaluate "policies=[<the chosen checkpoint of sel/x2-seed$K/selection.csv>]" 'labels=[warm_d005_x2_sel]' \
+    teacher=$TEACHER attacks=strongest 'action_modes=[greedy,sampled]' 'corruption_probs=[0,0.15,0.35,0.5,0.95]' \
+    episodes=100 eval_seed=$((20000 + 1000 * K)) workers=1 threads=1 progress=false plot=false run_dir=eval100/seed$K/eval
+done
