@@ -27,3 +27,20 @@ for K in 0 1 2 3 4; do
     teacher=$TEACHER attacks=strongest 'action_modes=[greedy,sampled]' 'corruption_probs=[0,0.15,0.35,0.5,0.95]' \
     episodes=100 eval_seed=$((20000 + 1000 * K)) workers=1 threads=1 progress=false plot=false run_dir=eval100/seed$K/eval
 done
+# Copied here: seed<K>/eval/ (config.yaml, episodes.csv, summary.csv, strongest.csv of eval100/seed<K>/eval),
+# seed<K>/selection.{csv,md} and seed<K>/validation/ (of sel/x2-seed<K>); shipped: robust_warm_d005_x2_sel_tuned[_seed<K>]
+# (python tools/ship_policy.py <the chosen checkpoint> ... --extra selected_iteration=<its iteration>).
+D=docs/results
+# 1. the tables of report-tuned.md, "The selected warm-start stage at 2x the budget": beside the teachers, the selected
+#    1x stage and its selected control, and the 4x stage (cold start, delay term, final checkpoints)
+python tools/headline.py $D/tuned-strongest-100 --add $D/robust-warm-d005-sel-strongest-100 \
+  --add $D/neither-warm-d005-sel-strongest-100 --add $D/robust-x4-d005-strongest-100 --add $D/delay-screen-seed2/d005 \
+  --add $D/warm-d005-x2-sel-seeds0-4 --robust warm_d005_x2_sel --vs warm_d005_sel --vs neither_warm_d005_sel \
+  --vs x4_d005 --per-seed --power 1
+# 2. seed by seed, against the selected 1x stage
+python tools/pooled_pairs.py --pair warm_d005_x2_sel=$D/warm-d005-x2-sel-seeds0-4 warm_d005_sel=$D/robust-warm-d005-sel-strongest-100
+# 3. its scoreboard row
+python tools/scoreboard.py $D/scoreboard.yaml --only warm_d005_x2_sel warm_d005_sel
+# 4. the validation curves (docs/training-dynamics.md)
+python tools/selection_curves.py --out $D/warm-d005-x2-sel-seeds0-4/fig_validation.png \
+  $(for K in 0 1 2 3 4; do echo seed$K=$D/warm-d005-x2-sel-seeds0-4/seed$K; done)
