@@ -21,7 +21,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from headline import per_seed_sweeps
+from headline import _interval, per_seed_sweeps
 
 from torchrl_suas.analysis.stats import iqm_ratio, score_matrix
 from torchrl_suas.analysis.tables import strongest_rows
@@ -32,14 +32,14 @@ RATE = "nmac_per_flight_hour"
 
 def strongest_cells(per_seed: dict, r: float) -> dict[tuple, list[dict]]:
     """``{(policy, mode): episode rows of the strongest attack at R = r, every training seed}``, each row with
-    its :data:`RATE` (NMAC events / ``flight_hours``)."""
+    its :data:`RATE` (NMAC events / ``flight_hours``; 0 for an episode in which nothing flew)."""
     rows = [dict(row, train_seed=seed) for seed, (episodes, _) in per_seed.items() for row in episodes]
     _, chosen = strongest_rows(rows, list(SUITES["strongest"]))
     cells: dict[tuple, list[dict]] = {}
     for row in chosen:
         if abs(float(row["R"]) - r) < 1e-9:
             cells.setdefault((row["policy"], row["action_mode"]), []).append(
-                dict(row, **{RATE: row["nmac_events"] / row["flight_hours"]}))
+                dict(row, **{RATE: row["nmac_events"] / row["flight_hours"] if row["flight_hours"] > 0 else 0.0}))
     return cells
 
 
@@ -54,8 +54,8 @@ def exposure_table(cells: dict[tuple, list[dict]], reference: str, r: float, rep
         ratio = ["-", "-"]
         ref = cells.get((reference, mode))
         if policy != reference and ref is not None and score_matrix(ref, RATE).shape == rate.shape:
-            ratio = [(lambda x: f"{x['ratio']:.2f} [{x['ratio_lo']:.2f}, {x['ratio_hi']:.2f}]")(
-                iqm_ratio(score_matrix(rows, k), score_matrix(ref, k), reps=reps)) for k in ("nmac_events", RATE)]
+            ratio = [_interval(iqm_ratio(score_matrix(rows, k), score_matrix(ref, k), reps=reps), "ratio")
+                     for k in ("nmac_events", RATE)]
         lines.append(f"| {policy} | {mode} | {hours.shape[0]} | {hours.mean():.2f} | {nmac.mean():.2f} | "
                      f"{rate.mean():.2f} | {ratio[0]} | {ratio[1]} |")
     return "\n".join(lines)
