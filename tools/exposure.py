@@ -12,7 +12,7 @@ policy and mode at ``--r``: the mean airborne aircraft-hours per episode (``flig
 each to ``--reference``'s with its 95% CI (nested bootstrap over training seeds, then episodes:
 :func:`~torchrl_suas.analysis.stats.iqm_ratio`). The per-flight-hour rate of an episode is its NMAC
 events over its aircraft-hours. Sweeps made before the env counted ``flight_hours`` are refused (exit
-2, naming the file).
+2, naming the training seed).
 """
 
 from __future__ import annotations
@@ -49,13 +49,14 @@ def exposure_table(cells: dict[tuple, list[dict]], reference: str, r: float, rep
     lines = [f"R = {r:g}, strongest attack; ratios: IQM over IQM of {reference} [95% CI]\n",
              "| policy | mode | seeds | flight hours per episode | NMAC/episode | NMAC per flight hour "
              "| ratio, per episode | ratio, per flight hour |", "|---|---|---|---|---|---|---|---|"]
-    for (policy, mode), rows in sorted(cells.items()):
-        hours, nmac, rate = (score_matrix(rows, k) for k in ("flight_hours", "nmac_events", RATE))
+    metrics = ("flight_hours", "nmac_events", RATE)
+    matrices = {cell: {k: score_matrix(rows, k) for k in metrics} for cell, rows in cells.items()}
+    for (policy, mode), mine in sorted(matrices.items()):
         ratio = ["-", "-"]
-        ref = cells.get((reference, mode))
-        if policy != reference and ref is not None and score_matrix(ref, RATE).shape == rate.shape:
-            ratio = [_interval(iqm_ratio(score_matrix(rows, k), score_matrix(ref, k), reps=reps), "ratio")
-                     for k in ("nmac_events", RATE)]
+        ref = matrices.get((reference, mode))
+        if policy != reference and ref is not None and ref[RATE].shape == mine[RATE].shape:
+            ratio = [_interval(iqm_ratio(mine[k], ref[k], reps=reps), "ratio") for k in ("nmac_events", RATE)]
+        hours, nmac, rate = (mine[k] for k in metrics)
         lines.append(f"| {policy} | {mode} | {hours.shape[0]} | {hours.mean():.2f} | {nmac.mean():.2f} | "
                      f"{rate.mean():.2f} | {ratio[0]} | {ratio[1]} |")
     return "\n".join(lines)
@@ -72,7 +73,7 @@ def main(argv=None) -> None:
     args = parser.parse_args(argv)
     per_seed = per_seed_sweeps([args.folder[0], *args.add], pooled=args.folder[1:], episodes=args.episodes)
     for seed, (rows, _) in per_seed.items():
-        if rows and "flight_hours" not in rows[0]:
+        if any("flight_hours" not in row for row in rows):
             print(f"training seed {seed}: its episodes.csv has no flight_hours column (a sweep older than the "
                   "metric; evaluate again)", file=sys.stderr)
             sys.exit(2)
