@@ -20,3 +20,28 @@ for K in 0 1 2 3 4; do
     'corruption_probs=[0,0.15,0.35,0.5,0.95]' episodes=100 eval_seed=$((20000 + 1000 * K)) workers=1 threads=1 \
     progress=false plot=false run_dir=eval100/seed$K/eval
 done
+# Copied here: seed<K>/eval/ (config.yaml, episodes.csv, summary.csv, strongest.csv of eval100/seed<K>/eval),
+# seed<K>/selection.{csv,md} and seed<K>/validation/ (of sel/nx2-seed<K>); shipped: neither_warm_d005_x2_sel_tuned[_seed<K>]
+# (python tools/ship_policy.py <the chosen checkpoint> ... --extra selected_iteration=<its iteration>).
+D=docs/results
+# 1. the tables of report-tuned.md, "The neither control of the 2x stage": the 2x pair beside the teachers and the
+#    selected 1x pair
+python tools/headline.py $D/tuned-strongest-100 --add $D/warm-d005-x2-sel-seeds0-4 --add $D/neither-warm-d005-x2-sel-seeds0-4 \
+  --add $D/robust-warm-d005-sel-strongest-100 --add $D/neither-warm-d005-sel-strongest-100 \
+  --robust warm_d005_x2_sel --vs neither_warm_d005_x2_sel --vs neither_warm_d005_sel --per-seed --power 1
+# 2. seed by seed: the KL terms at 2x (the 2x stage against its control), and the budget without the KL terms (the 2x
+#    control against the selected 1x control)
+python tools/pooled_pairs.py --pair warm_d005_x2_sel=$D/warm-d005-x2-sel-seeds0-4 \
+  neither_warm_d005_x2_sel=$D/neither-warm-d005-x2-sel-seeds0-4
+python tools/pooled_pairs.py --pair neither_warm_d005_x2_sel=$D/neither-warm-d005-x2-sel-seeds0-4 \
+  neither_warm_d005_sel=$D/neither-warm-d005-sel-strongest-100
+# 3. the scoreboard rows
+python tools/scoreboard.py $D/scoreboard.yaml --only warm_d005_x2_sel neither_warm_d005_x2_sel
+# 4. per flight hour: the 2x stage against its control (both sweeps count flight_hours)
+for R in 0.5 0.95; do
+  python tools/exposure.py $D/warm-d005-x2-sel-seeds0-4 --add $D/neither-warm-d005-x2-sel-seeds0-4 \
+    --reference neither_warm_d005_x2_sel --r $R
+done
+# 5. the validation curves of the control (docs/training-dynamics.md)
+python tools/selection_curves.py --out $D/neither-warm-d005-x2-sel-seeds0-4/fig_validation.png \
+  $(for K in 0 1 2 3 4; do echo seed$K=$D/neither-warm-d005-x2-sel-seeds0-4/seed$K; done)
