@@ -43,6 +43,9 @@ python tools/pooled_pairs.py "${SEL[@]}" --leave-one-out 0.95 > $D/kl-pooled/sel
 K15_SEL=(--pair warm_d005_k15_sel=$D/warm-d005-k15-sel-strongest-100
   neither_warm_d005_k15_sel=$D/neither-warm-d005-k15-sel-strongest-100)
 python tools/pooled_pairs.py "${SEL[@]}" "${K15_SEL[@]}" --leave-one-out 0.95 > $D/kl-pooled/selected-with-k15.md
+# the five selected pairs: the four and the 2x pair (docs/results/neither-warm-d005-x2-sel-seeds0-4)
+X2_SEL=(--pair warm_d005_x2_sel=$D/warm-d005-x2-sel-seeds0-4 neither_warm_d005_x2_sel=$D/neither-warm-d005-x2-sel-seeds0-4)
+python tools/pooled_pairs.py "${SEL[@]}" "${K15_SEL[@]}" "${X2_SEL[@]}" --leave-one-out 0.95 > $D/kl-pooled/selected-with-x2.md
 # when in training: the same runs' checkpoint sweeps on validation traffic (seed<k>/validation, 16 episodes per cell,
 # the two first-order attacks), every checkpoint that all 30 runs have
 python tools/pooled_pairs.py "${SEL[@]}" --checkpoints 20 30 40 50 60 70 final \

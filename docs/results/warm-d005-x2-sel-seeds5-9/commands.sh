@@ -1,0 +1,30 @@
+#!/bin/bash
+# Issue 13: the selected 2x stage (warm_d005_x2_sel, docs/results/warm-d005-x2-sel-seeds0-4) and its neither control
+# (neither_warm_d005_x2_sel, docs/results/neither-warm-d005-x2-sel-seeds0-4) on training seeds 5-9: a replication on
+# new seeds, with the same configs, selection rule and validation traffic. Written before any of its results, after
+# seeds 0-4 of both had been evaluated:
+#   question: do the 2x stage's gains of seeds 0-4 hold on five new seeds? Read at R = 0.95 and R = 0.5, greedy and
+#   sampled: (1) the KL-term test, P(warm_d005_x2_sel < neither_warm_d005_x2_sel) and the seed-by-seed differences with
+#   their sign-flip p, on seeds 5-9 alone and on all ten; (2) the IQM ratio to the teachers against 1/3 on seeds 5-9
+#   alone and on all ten (seeds 5-9 at 50 episodes per R on the traffic of docs/results/tuned-seeds5-9, as every
+#   seeds-5-9 study; ten-seed tables pool each seed's whole sweep).
+# Code 7c33526 (the code of the seeds 0-4 control). One thread per job,
+# two jobs at a time (a two-lane queue); a training stopped by the end of a session continues with resume=<run_dir>.
+for K in 5 6 7 8 9; do
+  COMMON="seed=$K threads=1 progress=false entropy_coeff=0.01 checkpoint_every=10 teacher=nominal_tuned_seed$K \
+    warm_start=true env.lambda_delay=0.005 total_agent_transitions=4000000"
+  # 1. train the two stages
+  torchrl-suas robust run_dir=wx2-seed$K $COMMON
+  torchrl-suas robust run_dir=nx2-seed$K $COMMON lambda_inv=0 lambda_anchor=0
+  # 2. select each on validation traffic (eval seeds 70000 + 1000 K .. + 15, which the test sweep never meets)
+  for RUN in wx2 nx2; do
+    python tools/select_checkpoint.py --run $RUN-seed$K --teacher nominal_tuned_seed$K --eval-seed $((70000 + 1000 * K)) \
+      --episodes 16 --corruption-probs 0 0.95 --attacks '[first_order@teacher,first_order@policy_critic]' \
+      --workers 1 --threads 1 --out sel/$RUN-seed$K
+  done
+  # 3. the chosen checkpoints under the issue's protocol, 50 episodes per R on the traffic of tuned-seeds5-9
+  torchrl-suas evaluate "policies=[<the chosen checkpoint of wx2-seed$K>,<the chosen checkpoint of nx2-seed$K>]" \
+    'labels=[warm_d005_x2_sel,neither_warm_d005_x2_sel]' teacher=nominal_tuned_seed$K attacks=strongest \
+    'action_modes=[greedy,sampled]' 'corruption_probs=[0,0.15,0.35,0.5,0.95]' episodes=50 \
+    eval_seed=$((20000 + 1000 * K)) workers=1 threads=1 progress=false plot=false run_dir=eval/seed$K/eval
+done
