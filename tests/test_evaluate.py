@@ -352,6 +352,39 @@ def test_pooled_pairs_by_hand(tmp_path, capsys):
     assert exit_.value.code == 2 and "eval_seed = 99" in capsys.readouterr().err
 
 
+RESULTS = Path(__file__).parents[1] / "docs" / "results"
+
+
+def test_kl_pooled_outputs_are_pooled_pairs_tables():
+    """Every committed ``docs/results/kl-pooled/*.md`` is a ``tools/pooled_pairs.py`` output: its first line
+    names the pairs and seeds pooled, and a table follows (a file overwritten by something else fails)."""
+    outputs = sorted((RESULTS / "kl-pooled").glob("*.md"))
+    assert outputs
+    for path in outputs:
+        lines = path.read_text().splitlines()
+        assert lines[0].split(" x ")[0].split()[1] in ("pair", "pairs") and "training seeds" in lines[0], path.name
+        assert any(line.startswith(("| R | mode |", "| checkpoint | R | mode |")) for line in lines), path.name
+
+
+def test_selected_pairs_pooled_table_is_its_command(capsys):
+    """``docs/results/kl-pooled/selected-with-x2.md`` is what its command in ``kl-pooled/commands.sh`` prints
+    from the committed sweeps, line for line (the bootstrap and the sign flips are seeded)."""
+    pairs = [("warm_d005_sel", "robust-warm-d005-sel-strongest-100", "neither_warm_d005_sel",
+              "neither-warm-d005-sel-strongest-100"),
+             ("warm_d005_pc_sel", "robust-warm-d005-pc-sel-strongest-100", "neither_warm_d005_pc_sel",
+              "neither-warm-d005-pc-sel-strongest-100"),
+             ("warm_d005_mix_compact_sel", "robust-warm-d005-mix-compact-sel-strongest-100",
+              "neither_warm_d005_mix_compact_sel", "neither-warm-d005-mix-compact-sel-strongest-100"),
+             ("warm_d005_k15_sel", "warm-d005-k15-sel-strongest-100", "neither_warm_d005_k15_sel",
+              "neither-warm-d005-k15-sel-strongest-100"),
+             ("warm_d005_x2_sel", "warm-d005-x2-sel-seeds0-4", "neither_warm_d005_x2_sel",
+              "neither-warm-d005-x2-sel-seeds0-4")]
+    argv = [arg for a, fa, b, fb in pairs for arg in ("--pair", f"{a}={RESULTS / fa}", f"{b}={RESULTS / fb}")]
+    load_tool("pooled_pairs").main(argv + ["--leave-one-out", "0.95"])
+    printed = capsys.readouterr().out.rstrip("\n").splitlines()
+    assert printed == (RESULTS / "kl-pooled" / "selected-with-x2.md").read_text().rstrip("\n").splitlines()
+
+
 def test_pooled_pairs_folder_label_by_hand(tmp_path, capsys):
     """``tools/pooled_pairs.py`` with ``FOLDER@ITS_LABEL``: a (1, 3) against B's d (4, 6), named b in the
     tables: differences -3, -3, pooled -3.00, treated 2.00, control 5.00, both cells lower. An empty
