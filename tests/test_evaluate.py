@@ -3,6 +3,7 @@
 import csv
 import json
 import math
+import re
 from pathlib import Path
 
 import pytest
@@ -362,7 +363,7 @@ def test_kl_pooled_outputs_are_pooled_pairs_tables():
     assert outputs
     for path in outputs:
         lines = path.read_text().splitlines()
-        assert lines[0].split(" x ")[0].split()[1] in ("pair", "pairs") and "training seeds" in lines[0], path.name
+        assert re.match(r"\d+ pairs? x \d+ training seeds", lines[0]), path.name
         assert any(line.startswith(("| R | mode |", "| checkpoint | R | mode |")) for line in lines), path.name
 
 
