@@ -65,18 +65,15 @@ python tools/pooled_pairs.py --pair robust=$D/tuned-strongest-100,$D/tuned-seeds
   neither_warm_d005_k15=$D/neither-warm-d005-k15-sel-strongest-100/last,$D/warm-d005-k15-sel-seeds5-9/last \
   --leave-one-out 0.95 > $D/kl-pooled/final-ten-seeds.md
 # both sides selected: the warm-start pair and the 1.5x-box pair
-python tools/pooled_pairs.py \
-  --pair warm_d005_sel=$D/robust-warm-d005-sel-strongest-100,$D/warm-d005-sel-seeds5-9 \
-  neither_warm_d005_sel=$D/neither-warm-d005-sel-strongest-100,$D/warm-d005-sel-seeds5-9 \
-  --pair warm_d005_k15_sel=$D/warm-d005-k15-sel-strongest-100,$D/warm-d005-k15-sel-seeds5-9 \
-  neither_warm_d005_k15_sel=$D/neither-warm-d005-k15-sel-strongest-100,$D/warm-d005-k15-sel-seeds5-9 \
-  --leave-one-out 0.95 > $D/kl-pooled/selected-ten-seeds.md
+TEN_SEL=(
+  --pair warm_d005_sel=$D/robust-warm-d005-sel-strongest-100,$D/warm-d005-sel-seeds5-9
+  neither_warm_d005_sel=$D/neither-warm-d005-sel-strongest-100,$D/warm-d005-sel-seeds5-9
+  --pair warm_d005_k15_sel=$D/warm-d005-k15-sel-strongest-100,$D/warm-d005-k15-sel-seeds5-9
+  neither_warm_d005_k15_sel=$D/neither-warm-d005-k15-sel-strongest-100,$D/warm-d005-k15-sel-seeds5-9
+)
+python tools/pooled_pairs.py "${TEN_SEL[@]}" --leave-one-out 0.95 > $D/kl-pooled/selected-ten-seeds.md
 # the three pairs selected on ten training seeds: the two and the 2x pair (docs/results/warm-d005-x2-sel-seeds5-9)
-python tools/pooled_pairs.py \
-  --pair warm_d005_sel=$D/robust-warm-d005-sel-strongest-100,$D/warm-d005-sel-seeds5-9 \
-  neither_warm_d005_sel=$D/neither-warm-d005-sel-strongest-100,$D/warm-d005-sel-seeds5-9 \
-  --pair warm_d005_k15_sel=$D/warm-d005-k15-sel-strongest-100,$D/warm-d005-k15-sel-seeds5-9 \
-  neither_warm_d005_k15_sel=$D/neither-warm-d005-k15-sel-strongest-100,$D/warm-d005-k15-sel-seeds5-9 \
+python tools/pooled_pairs.py "${TEN_SEL[@]}" \
   --pair warm_d005_x2_sel=$D/warm-d005-x2-sel-seeds0-4,$D/warm-d005-x2-sel-seeds5-9 \
   neither_warm_d005_x2_sel=$D/neither-warm-d005-x2-sel-seeds0-4,$D/warm-d005-x2-sel-seeds5-9 \
   --leave-one-out 0.95 > $D/kl-pooled/selected-ten-seeds-with-x2.md
