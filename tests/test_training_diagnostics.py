@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 from pathlib import Path
@@ -17,7 +18,7 @@ from torchrl_suas.recipes.train import run
 from torchrl_suas.training import TrainConfig, make_env, make_loss, make_model, make_optimizer, ppo_update
 from torchrl_suas.training import policy_statistics, scheduled_value, term_gradient_norms
 
-from tiny import TINY
+from tiny import TINY, load_tool
 
 
 def _batch(logits, action, mask, intruders):
@@ -177,3 +178,33 @@ def test_a_non_finite_loss_stops_training_before_the_step():
     with pytest.raises(FloatingPointError, match="loss_critic"):
         ppo_update(cfg, batch, loss, optimizer)
     assert all(torch.equal(before[k], v) for k, v in ac.operator.state_dict().items())
+
+
+def test_the_dynamics_tool_evaluates_every_checkpoint_and_sweeps_changed_checkpoints_again(tmp_path, capsys):
+    """``tools/training_dynamics.py``: one row per checkpoint, mode and R, joined to the logged scalars;
+    its evaluation is reused while the run's checkpoints are the same and redone when they change."""
+    run_dir = tmp_path / "run"
+    run(parse_config(TrainConfig, [f"run_dir={run_dir}", *TINY, "max_iterations=4", "checkpoint_every=2"]))
+    tool = load_tool("training_dynamics")
+    args = ["--runs", f"tiny={run_dir}", "--out", str(tmp_path / "dyn"), "--episodes", "2", "--teacher",
+            str(run_dir), "--corruption-probs", "0", "0.9", "--set", "env.horizon=40", "env.n_slots=8",
+            "env.min_headway=2", "env.arrival_rate=0.3", "max_batch=4", "device=cpu"]
+
+    def rows():
+        with (tmp_path / "dyn" / "dynamics.csv").open() as f:
+            return list(csv.DictReader(f))
+
+    assert tool.main(args) == 0
+    table = rows()
+    assert sorted((int(r["iteration"]), float(r["R"]), r["action_mode"]) for r in table) == [
+        (i, r, m) for i in (2, 4) for r in (0.0, 0.9) for m in ("greedy", "sampled")]
+    assert all(r["episodes"] == "2" and math.isfinite(float(r["entropy"])) for r in table)
+    assert (tmp_path / "dyn" / "dynamics.png").stat().st_size > 0
+    capsys.readouterr()
+    assert tool.main(args) == 0
+    assert "up to date" in capsys.readouterr().err
+    (run_dir / "checkpoints" / "iter_000002.pt").unlink()
+    assert tool.main(args) == 0
+    assert "the recorded config differs" in capsys.readouterr().err
+    assert sorted({int(r["iteration"]) for r in rows()}) == [4]
+    assert tool.main(["--runs", f"bad={tmp_path / 'missing'}", *args[2:]]) == 2

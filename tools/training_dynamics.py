@@ -12,7 +12,10 @@ For every run folder (``train`` or ``robust`` recipe) it
     python tools/training_dynamics.py --out docs/figures/dynamics-nominal \\
         --runs baseline=/work/runs/dyn/baseline ent0.01=/work/runs/dyn/ent0.01 --episodes 8
 
-Evaluations are cached in ``<out>/eval-<label>`` (delete it to recompute). With ``--logged KEY ...``
+Each run's evaluation is the pipeline's evaluation stage
+(``torchrl_suas.experiments.pipeline.evaluation_stage``) in ``<out>/eval-<label>``: a finished one of
+the same checkpoints and config is reused, one of other checkpoints is evaluated again; ``--set
+key=value`` passes further ``evaluate`` overrides. With ``--logged KEY ...``
 nothing is evaluated: it prints, per run, the mean of the last 5 logged values of each key (e.g.
 ``loss/kl_inv grad/loss_inv/policy_head``) and writes them to ``<out>/logged.md``.
 """
@@ -26,10 +29,10 @@ import sys
 from pathlib import Path
 
 from torchrl_suas.analysis.tables import read_episodes_csv, summarise, write_csv
-from torchrl_suas.evaluation.selection import candidate_iteration, candidate_overrides
+from torchrl_suas.evaluation.selection import candidate_iteration, candidate_label
+from torchrl_suas.experiments.pipeline import evaluation_stage
 from torchrl_suas.io.checkpoint import run_checkpoints
-from torchrl_suas.recipes import evaluate
-from torchrl_suas.runs.config import ConfigError, parse_config
+from torchrl_suas.runs.config import ConfigError
 
 #: Logged scalars reported per checkpoint (the value logged at the checkpoint's agent-transition count).
 LOGGED = {
@@ -70,14 +73,13 @@ def _at(series: list[tuple[float, float]], step: float, window: int = 5) -> floa
 def evaluate_checkpoints(label: str, run_dir: Path, out: Path, args) -> list[dict]:
     """Summary rows (one per checkpoint, mode and R) of the run's checkpoints on the evaluation set."""
     folder = out / f"eval-{label}"
-    found = run_checkpoints(run_dir)
-    if not (folder / "episodes.csv").is_file():
-        overrides = [*candidate_overrides(found),
-                     f"corruption_probs=[{','.join(str(r) for r in args.corruption_probs)}]",
-                     "action_modes=[greedy,sampled]", f"episodes={args.episodes}", f"attacks=[{args.attack}]",
-                     f"teacher={args.teacher}", f"workers={args.workers}", f"threads={args.threads}",
-                     "plot=false", "progress=false", f"run_dir={folder}", "bootstrap_reps=1000"]
-        evaluate.run(parse_config(evaluate.EvalConfig, overrides))
+    policies = {candidate_label(iteration): str(path) for iteration, path in run_checkpoints(run_dir)}
+    sweep = {"corruption_probs": list(args.corruption_probs), "action_modes": ["greedy", "sampled"],
+             "episodes": args.episodes, "attacks": [args.attack], "plot": False, "bootstrap_reps": 1000}
+    common = {"workers": args.workers, "threads": args.threads, "progress": False,
+              **dict(item.partition("=")[::2] for item in args.set)}
+    evaluation_stage(f"dynamics/{label}", folder, policies, args.teacher, sweep, common,
+                     log=lambda msg: print(msg, file=sys.stderr))
     summary = summarise(read_episodes_csv(folder / "episodes.csv"), ci=True, reps=1000)
     for entry in summary:
         entry["iteration"] = candidate_iteration(entry["policy"])
@@ -194,6 +196,7 @@ def main(argv=None) -> int:
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--logged", nargs="+", default=[], help="only tabulate these logged keys (no evaluation)")
+    parser.add_argument("--set", nargs="*", default=[], help="further evaluate overrides key=value")
     args = parser.parse_args(argv)
     runs = []
     for item in args.runs:

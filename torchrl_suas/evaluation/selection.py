@@ -30,7 +30,7 @@ from typing import Sequence
 
 from torchrl_suas.analysis.tables import write_csv
 
-__all__ = ["candidate_label", "candidate_iteration", "candidate_overrides", "validation_scores", "select",
+__all__ = ["candidate_label", "candidate_iteration", "validation_scores", "select",
            "selection_table", "write_selection", "selection_folders", "read_selection"]
 
 
@@ -44,13 +44,6 @@ def candidate_iteration(label: str) -> int:
     if not (label.startswith("it") and label[2:].isdigit()):
         raise ValueError(f"{label!r} is not a candidate label it<iteration>")
     return int(label[2:])
-
-
-def candidate_overrides(found: Sequence[tuple[int, Path]]) -> list[str]:
-    """The ``evaluate`` overrides ``policies=`` and ``labels=`` of a sweep over the checkpoints ``found``
-    (``(iteration, path)`` pairs, e.g. :func:`~torchrl_suas.io.checkpoint.run_checkpoints`)."""
-    return [f"policies=[{','.join(str(p) for _, p in found)}]",
-            f"labels=[{','.join(candidate_label(i) for i, _ in found)}]"]
 
 
 def validation_scores(strongest: Sequence[dict]) -> list[dict]:
