@@ -45,6 +45,12 @@ stages:
      add: [warm-d005-x2-sel-seeds0-4, neither-warm-d005-x2-sel-seeds0-4], note: "warm start, 2x budget, selected"}
   - {policy: neither_warm_d005_x2_sel, seeds: [tuned-strongest-100], add: [neither-warm-d005-x2-sel-seeds0-4],
      note: "warm start, 2x budget, selected, no KL terms"}
+  - {policy: warm_d005_x2_sel, control: neither_warm_d005_x2_sel, seeds: [tuned-strongest-100, tuned-seeds5-9],
+     episodes: 50, add: [warm-d005-x2-sel-seeds0-4, neither-warm-d005-x2-sel-seeds0-4, warm-d005-x2-sel-seeds5-9],
+     note: "warm start, 2x budget, selected, ten seeds"}
+  - {policy: neither_warm_d005_x2_sel, seeds: [tuned-strongest-100, tuned-seeds5-9], episodes: 50,
+     add: [neither-warm-d005-x2-sel-seeds0-4, warm-d005-x2-sel-seeds5-9],
+     note: "warm start, 2x budget, selected, no KL terms, ten seeds"}
   - {policy: warm_d005_sel, control: neither_warm_d005_sel, seeds: [tuned-strongest-100, tuned-seeds5-9], episodes: 50,
      add: [robust-warm-d005-sel-strongest-100, neither-warm-d005-sel-strongest-100, warm-d005-sel-seeds5-9],
      note: "warm start, selected, ten seeds"}

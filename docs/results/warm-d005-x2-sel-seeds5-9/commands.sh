@@ -60,3 +60,7 @@ python tools/pooled_pairs.py --pair warm_d005_x2_sel=$X04W,$X59/selection/wx2 \
   --checkpoints 20 40 60 80 100 120 140 final --figure $X59/fig_checkpoints_validation.png
 # (6) the scoreboard rows
 python tools/scoreboard.py $D/scoreboard.yaml --only warm_d005_x2_sel neither_warm_d005_x2_sel
+# Added after the results (not pre-stated): the seed-by-seed comparisons of (4) on the new seeds alone, the
+# replication of the five-seed study's seed-by-seed reading
+python tools/pooled_pairs.py --pair warm_d005_x2_sel=$X59 neither_warm_d005_x2_sel=$X59
+python tools/pooled_pairs.py --pair warm_d005_x2_sel=$X59 warm_d005_sel=$D/warm-d005-sel-seeds5-9
