@@ -64,3 +64,5 @@ python tools/scoreboard.py $D/scoreboard.yaml --only warm_d005_x2_sel neither_wa
 # replication of the five-seed study's seed-by-seed reading
 python tools/pooled_pairs.py --pair warm_d005_x2_sel=$X59 neither_warm_d005_x2_sel=$X59
 python tools/pooled_pairs.py --pair warm_d005_x2_sel=$X59 warm_d005_sel=$D/warm-d005-sel-seeds5-9
+# per flight hour on the new seeds, the stage against its control (the teachers' sweeps there have no flight_hours)
+python tools/exposure.py $X59 --reference neither_warm_d005_x2_sel --r 0.95
