@@ -353,6 +353,26 @@ def test_pooled_pairs_by_hand(tmp_path, capsys):
     assert exit_.value.code == 2 and "eval_seed = 99" in capsys.readouterr().err
 
 
+def test_pooled_pairs_interaction_by_hand(tmp_path, capsys):
+    """``tools/pooled_pairs.py --interaction``: the pairs of ``test_pooled_pairs_by_hand`` differ by
+    (-1, -2) and (0, -2) on seeds 0 and 1, so seed by seed the interaction is (-1, 0): mean -0.50, the
+    first pair's difference -1.50 and the second's -1.00, one seed of two lower; every sign pattern of
+    (-1, 0) reaches |mean| 0.5, so p = 1; every replicate lies between -1 and 0. Not two pairs: exit 2."""
+    _strongest_sweeps(tmp_path, {"A": {"a": (1.0, 3.0), "b": (2.0, 5.0)}, "B": {"c": (4.0, 4.0), "d": (4.0, 6.0)}})
+    tool = load_tool("pooled_pairs")
+    a, b = tmp_path / "A", tmp_path / "B"
+    tool.main(["--interaction", "--pair", f"a={a}", f"b={a}", "--pair", f"c={b}", f"d={b}"])
+    out = capsys.readouterr().out.splitlines()
+    assert "Interaction, seed by seed: (a - b) - (c - d); 95% bootstrap over seeds" in out
+    cells = [c.strip() for c in out[-1].strip("|").split("|")]
+    assert cells[:4] == ["0.95", "greedy", "-1.50", "-1.00"] and cells[5:] == ["1.000", "0.50"]
+    mean, lo, hi = (float(v) for v in cells[4].replace("[", "").replace("]", "").replace(",", "").split())
+    assert mean == -0.5 and -1.0 <= lo <= mean <= hi <= 0.0
+    with pytest.raises(SystemExit) as exit_:
+        tool.main(["--interaction", "--pair", f"a={a}", f"b={a}"])
+    assert exit_.value.code == 2 and "--interaction: needs exactly two --pair, got 1" in capsys.readouterr().err
+
+
 RESULTS = Path(__file__).parents[1] / "docs" / "results"
 
 

@@ -1,7 +1,7 @@
 """Pool matched pairs of procedures: the mean difference of per-seed NMAC under the strongest attack.
 
     python tools/pooled_pairs.py --pair LABEL=FOLDER[@ITS_LABEL][,...] LABEL=FOLDER[@ITS_LABEL][,...] [--pair ...] [--reps 2000] [--flips 200000] [--leave-one-out R]
-        [--checkpoints ITERATION [ITERATION ...] [--sweep validation] [--figure F]]
+        [--interaction] [--checkpoints ITERATION [ITERATION ...] [--sweep validation] [--figure F]]
 
 Each ``--pair`` names a treated and a control procedure (e.g. a phase-2 stage and its control
 without the KL terms), each by its policy label and the folders whose ``seed<k>/eval/strongest.csv``
@@ -18,6 +18,13 @@ tell apart"); pooling asks whether the treatment helps on average over the proce
 A folder whose sweeps name the procedure otherwise is ``FOLDER@ITS_LABEL`` (e.g. the same runs' last
 checkpoints, labelled ``warm_d005_last`` in one folder and ``warm_d005`` in another); the tables keep
 ``LABEL``.
+
+``--interaction`` (exactly two pairs) adds, per R and action mode, the difference of the two pairs'
+differences seed by seed, ``(treated_1 - control_1) - (treated_2 - control_2)`` (e.g. the KL terms'
+effect at twice the budget minus their effect at the usual one), with its 95% bootstrap CI over
+training seeds and the sign-flip p over seeds (:func:`torchrl_suas.analysis.stats.pooled_difference`
+of the two difference rows). Its null is "each seed's two differences are exchangeable": the treatment
+changes the same at both settings, and a seed's two pairs have noise of the same spread.
 
 ``--checkpoints 20 50 final`` pools the checkpoint sweeps of ``tools/select_checkpoint.py`` instead, at
 those training iterations (``final``: each run's last checkpoint): each folder is a set of
@@ -150,6 +157,8 @@ def main(argv=None) -> None:
     parser.add_argument("--flips", type=int, default=200_000, help="random sign patterns of the sign-flip test")
     parser.add_argument("--leave-one-out", type=float, metavar="R",
                         help="also pool the pairs with each one left out, at this R")
+    parser.add_argument("--interaction", action="store_true",
+                        help="two pairs: also the first pair's difference minus the second's, seed by seed")
     parser.add_argument("--checkpoints", nargs="+", metavar="ITERATION",
                         help="pool checkpoint sweeps at these iterations ('final': each run's last)")
     parser.add_argument("--sweep", default="validation",
@@ -158,6 +167,8 @@ def main(argv=None) -> None:
     args = parser.parse_args(argv)
     if args.figure is not None and not args.checkpoints:
         _fail("--figure: needs --checkpoints")
+    if args.interaction and len(args.pair) != 2:
+        _fail(f"--interaction: needs exactly two --pair, got {len(args.pair)}")
     points = args.checkpoints or [None]
     for point in points:
         if point is not None and point != "final" and not point.isdigit():
@@ -216,6 +227,18 @@ def main(argv=None) -> None:
               f"{res['mean']:+.2f} [{res['lo']:+.2f}, {res['hi']:+.2f}] | {res['p']:.3f} | {res['lower']:.2f} |")
     if args.figure is not None:
         plot_checkpoints(pooled, points, args.figure, f"{n_pairs} x {len(seeds)} seeds, {args.sweep}")
+    if args.interaction:
+        (l1, c1, _, _), (l2, c2, _, _) = pairs
+        print(f"\nInteraction, seed by seed: ({l1} - {c1}) - ({l2} - {c2}); 95% bootstrap over seeds\n")
+        print(f"| {lead('checkpoint' if args.checkpoints else None)}R | mode | first difference | second difference "
+              "| interaction [CI] | sign-flip p | seeds lower |")
+        print(f"|{'---|' if args.checkpoints else ''}---|---|" + "---|" * 5)
+        for point, r, mode in grid:
+            x, y = matrices(pairs, point, r, mode)
+            d = x - y
+            res = pooled_difference(d[:1], d[1:], reps=args.reps, flips=args.flips)
+            print(f"| {lead(point)}{r:g} | {mode} | {res['x']:+.2f} | {res['y']:+.2f} | "
+                  f"{res['mean']:+.2f} [{res['lo']:+.2f}, {res['hi']:+.2f}] | {res['p']:.3f} | {res['lower']:.2f} |")
     if not columns or len(pairs) < 2:
         return
     r = args.leave_one_out
