@@ -51,6 +51,15 @@ def test_presets_are_the_documented_values():
                                 "selection": {"enabled": True},
                                 "shipped": {"nominal": "_tuned", "robust": "_warm_d005_sel_tuned",
                                             "neither": "_warm_d005_sel_tuned"}},
+        "tuned_warm_d005_x2_sel": {"seeds": [0, 1, 2, 3, 4], "total_agent_transitions": 2_000_000, "episodes": 100,
+                                   "corruption_probs": PAPER_GRID, "train": {"entropy_coeff": 0.01}, "train_env": {},
+                                   "eval_env": {}, "variants": ["neither"],
+                                   "robust_train": {"warm_start": True, "checkpoint_every": 10,
+                                                    "env": {"lambda_delay": 0.005},
+                                                    "total_agent_transitions": 4_000_000},
+                                   "selection": {"enabled": True},
+                                   "shipped": {"nominal": "_tuned", "robust": "_warm_d005_x2_sel_tuned",
+                                               "neither": "_warm_d005_x2_sel_tuned"}},
     }
 
 

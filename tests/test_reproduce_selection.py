@@ -46,25 +46,29 @@ def test_reproduce_sweeps_the_checkpoint_chosen_on_validation_traffic(tmp_path):
     assert again["stages"][2]["result"]["checkpoint"] == path
 
 
-def test_the_preset_trains_and_selects_as_the_shipped_selected_runs():
-    """``tuned_warm_d005_sel`` is the procedure of the shipped ``<policy>_warm_d005_sel_tuned[_seed<k>]``:
-    the same phase-2 configs (up to where they ran). Seeds 0-9 were trained by ``robust`` and selected
-    by ``tools/select_checkpoint.py`` with the validation sweep their ``command`` records; later seeds by
-    ``reproduce preset=tuned_warm_d005_sel`` itself (teacher: the run's own phase-1 stage)."""
+@pytest.mark.parametrize("preset, suffix, reproduced_from", [
+    ("tuned_warm_d005_sel", "_warm_d005_sel_tuned", 10), ("tuned_warm_d005_x2_sel", "_warm_d005_x2_sel_tuned", None)])
+def test_the_preset_trains_and_selects_as_the_shipped_selected_runs(preset, suffix, reproduced_from):
+    """Each selection preset is the procedure of its shipped ``<policy><suffix>[_seed<k>]``: the same
+    phase-2 configs (up to where they ran). Seeds before ``reproduced_from`` (all of them if None) were
+    trained by ``robust`` and selected by ``tools/select_checkpoint.py`` with the validation sweep their
+    ``command`` records; later seeds by ``reproduce preset=<preset>`` itself (teacher: the run's own
+    phase-1 stage)."""
     from torchrl_suas.experiments.pipeline import PHASES, training_overrides
     from torchrl_suas.experiments.reproduction import SELECTION_DEFAULTS, phase2_common, phase2_jobs, shipped_seeds
     from torchrl_suas.pretrained import shipped_path
 
-    cfg = parse_config(ReproduceConfig, ["preset=tuned_warm_d005_sel"])
+    cfg = parse_config(ReproduceConfig, [f"preset={preset}"])
     schema = PHASES["robust"][0]
-    seeds = shipped_seeds("tuned_warm_d005_sel")
-    assert seeds[:10] == list(range(10)) and len(seeds) > 10
+    seeds = shipped_seeds(preset)
+    assert seeds[:10] == list(range(10)) and (reproduced_from is None or len(seeds) > reproduced_from)
     assert cfg.resolved_selection() == {**SELECTION_DEFAULTS, "enabled": True}
     for k in seeds:
         teacher = "nominal_tuned" + (f"_seed{k}" if k else "")
-        where = ("run_dir", "resume", "threads", "progress") + (("teacher",) if k >= 10 else ())
+        by_reproduce = reproduced_from is not None and k >= reproduced_from
+        where = ("run_dir", "resume", "threads", "progress") + (("teacher",) if by_reproduce else ())
         for name in ("robust", "neither"):
-            meta = json.loads(shipped_path(f"{name}_warm_d005_sel_tuned" + (f"_seed{k}" if k else ""))
+            meta = json.loads(shipped_path(f"{name}{suffix}" + (f"_seed{k}" if k else ""))
                               .with_suffix(".json").read_text())
             stage = to_dict(parse_config(schema, training_overrides(
                 "x", phase2_jobs(cfg, {"nominal": teacher})[name], phase2_common(cfg, k))))
@@ -72,11 +76,11 @@ def test_the_preset_trains_and_selects_as_the_shipped_selected_runs():
             assert {f: v for f, v in stage.items() if f not in where} == \
                 {f: v for f, v in shipped.items() if f not in where}, (k, name)
             command = meta["command"].replace("'", "")
-            if k < 10:
+            if not by_reproduce:
                 assert (f"--teacher {teacher} --eval-seed {70_000 + 1000 * k} --episodes 16 --corruption-probs 0 "
                         "0.95 --attacks [first_order@teacher,first_order@policy_critic]") in command, (k, name)
             else:
-                assert command.startswith(f"torchrl-suas reproduce preset=tuned_warm_d005_sel seeds=[{k}] ")
+                assert command.startswith(f"torchrl-suas reproduce preset={preset} seeds=[{k}] ")
                 assert shipped["teacher"].endswith(f"seed{k}/nominal/checkpoints/final.pt")
                 assert f"chosen by its stage seed{k}/select_{name}" in command
 

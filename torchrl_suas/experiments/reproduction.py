@@ -42,8 +42,9 @@ __all__ = ["PRESETS", "POLICIES", "SUITE_PROTOCOLS", "ReproduceConfig", "stage_p
 
 #: The presets (``conf/preset/<name>.yaml``): ``quick`` (a smoke run), ``paper`` (the paper's
 #: budgets and grid), ``tuned`` (ours: c_H = 0.01, see docs/training-dynamics.md), ``tuned_x4_d005``
-#: (ours: ``tuned`` with phase 2 at 4x the budget and the delay term) and ``tuned_warm_d005_sel``
-#: (ours: ``tuned`` with phase 2 warm-started, the delay term and checkpoint selection), see
+#: (ours: ``tuned`` with phase 2 at 4x the budget and the delay term), ``tuned_warm_d005_sel``
+#: (ours: ``tuned`` with phase 2 warm-started, the delay term and checkpoint selection) and
+#: ``tuned_warm_d005_x2_sel`` (ours: ``tuned_warm_d005_sel`` with phase 2 at 2x the budget), see
 #: docs/report-tuned.md.
 PRESETS = load_presets()
 #: Defaults of the optional preset keys: the ablation variants trained besides ``robust``, the
@@ -86,7 +87,7 @@ COST_PER_UNIT = {"train": 1 / 12000, "robust": 1 / 6000, "episode_s": 0.065 / 10
 class ReproduceConfig(RecipeConfig):
     """Schema of ``reproduce``. Empty / zero fields take the preset's value.
 
-    preset: quick | paper | tuned | tuned_x4_d005 | tuned_warm_d005_sel. seeds: training seeds. total_agent_transitions: budget per training.
+    preset: quick | paper | tuned | tuned_x4_d005 | tuned_warm_d005_sel | tuned_warm_d005_x2_sel. seeds: training seeds. total_agent_transitions: budget per training.
     episodes, corruption_probs: the evaluation sweep. train: extra overrides of every training stage
     (e.g. ``train.num_envs=32``); robust_train: overrides of the phase-2 stages only (robust and its
     variants), on top of ``train`` and ``train_env``, ``env`` merged key by key (e.g.
