@@ -153,6 +153,39 @@ def test_the_tool_evaluates_every_checkpoint_on_validation_traffic_and_prints_th
     assert "has no checkpoints" in capsys.readouterr().err
 
 
+def test_reselection_keeps_the_checkpoints_a_sparser_run_would_have_by_hand(tmp_path, capsys):
+    """``tools/reselect_checkpoint.py``: candidates 10-40 and the final 45 score 5, 3, 1, 2 and 0.5, the
+    final one too slow (90 s). The full rule picks 30; every 20 keeps 20, 40 and 45 and picks 40; every
+    1000 keeps the final one alone, ineligible, chosen as the fallback. Bad input: exit 2, no --out."""
+    from torchrl_suas.evaluation.selection import write_selection
+
+    scores = {10: 5.0, 20: 3.0, 30: 1.0, 40: 2.0, 45: 0.5}
+    rows = table({it: ((v,) * 4, (90.0 if it == 45 else 10.0, 10.0)) for it, v in scores.items()})
+    source = tmp_path / "sel"
+    found = [(it, Path(f"run/checkpoints/iter_{it:06d}.pt")) for it in scores]
+    (source / "validation").mkdir(parents=True)
+    assert write_selection(source, "run", 900, found, rows)[0]["iteration"] == 30
+    write_csv(source / "validation" / "strongest.csv", rows)
+    tool = load_tool("reselect_checkpoint")
+    assert tool.main(["--from", str(source), "--every", "20", "--out", str(tmp_path / "every20")]) == 0
+    assert capsys.readouterr().out.strip().splitlines()[-1] == "run/checkpoints/iter_000040.pt"
+    with (tmp_path / "every20" / "selection.csv").open() as f:
+        kept = [(int(r["iteration"]), r["chosen"]) for r in csv.DictReader(f)]
+    assert kept == [(20, "0"), (40, "1"), (45, "0")]
+    assert (tmp_path / "every20" / "selection.md").read_text().startswith("run: run\neval_seed: 900\n")
+    assert tool.main(["--from", str(source), "--every", "1000", "--out", str(tmp_path / "final")]) == 0
+    assert capsys.readouterr().out.strip().endswith("iter_000045.pt")
+    assert "chosen among all" in (tmp_path / "final" / "selection.md").read_text()
+    for args, message in ((["--every", "0"], "--every: must be >= 1"),
+                          (["--every", "20", "--from", str(tmp_path)], "--from: no"),
+                          (["--every", "20", "--out", str(tmp_path / "every20")], "exists and is not empty")):
+        argv = ["--from", str(source), "--out", str(tmp_path / "bad"), *args]
+        with pytest.raises(SystemExit) as exit_:
+            tool.main(argv)
+        assert exit_.value.code == 2 and message in capsys.readouterr().err
+    assert not (tmp_path / "bad").exists()
+
+
 # ------------------------------------------------------------ the split-half study of the rule
 def _validation_folder(folder: Path, nmac) -> Path:
     """A ``select_checkpoint.py --out`` folder whose validation sweep has the episode NMAC counts
