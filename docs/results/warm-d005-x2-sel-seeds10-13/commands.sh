@@ -69,7 +69,8 @@ python tools/pooled_pairs.py --pair warm_d005_x2_sel=$X04W,$X59,$X1013 \
 python tools/pooled_pairs.py --pair warm_d005_x2_sel=$X04W,$X59/selection/wx2,$X1013/selection/wx2 \
   neither_warm_d005_x2_sel=$X04N,$X59/selection/nx2,$X1013/selection/nx2 \
   --checkpoints 20 40 60 80 100 120 140 final --figure $X1013/fig_checkpoints_validation.png
-# per flight hour on the held-out seeds, the stage against its control and the teachers
-python tools/exposure.py $T1013 --add $X1013 --reference nominal --r 0.95
+# per flight hour on the held-out seeds, the stage against its control (the teachers' sweeps of
+# tuned-warm-d005-sel-seeds10-13 have no flight_hours column; changed to this before any result)
+python tools/exposure.py $X1013 --reference neither_warm_d005_x2_sel --r 0.95
 # the scoreboard rows
 python tools/scoreboard.py $D/scoreboard.yaml --only warm_d005_x2_sel neither_warm_d005_x2_sel
