@@ -44,7 +44,8 @@ for K in 0 1 2 3 4 5 6 7 8 9 10 11 12 13; do
   done
 done
 # Copied here: selection/{wx2,nx2}/seed<K>/ (step 1) and seed<K>/eval/ (step 2: both sides' sweeps in one folder,
-# config.yaml of the first; the rows of each side labelled warm_d005_x2_sel9 / neither_warm_d005_x2_sel9).
+# config.yaml of the first; the rows of each side labelled warm_d005_x2_sel9 / neither_warm_d005_x2_sel9);
+# selection/<side>x2/seed<K>/test says which (same: copied; swept: step 2 ran); check/seed5/eval/: the check sweep.
 
 X2W=$D/warm-d005-x2-sel-seeds0-4,$D/warm-d005-x2-sel-seeds5-9; X2N=$D/neither-warm-d005-x2-sel-seeds0-4,$D/warm-d005-x2-sel-seeds5-9
 W1=$D/robust-warm-d005-sel-strongest-100,$D/warm-d005-sel-seeds5-9
