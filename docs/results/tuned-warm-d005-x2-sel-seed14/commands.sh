@@ -11,8 +11,7 @@
 #       (tests/test_reproduce.py checks the configs; this checks the pipeline)? Its stage wall-clocks are in report.md;
 #   (2) seed 14 joins the fourteen-seed pools of the 2x pair (first 50 episodes per cell): the IQM ratio to the
 #       teachers and the KL-term test (P(stage < control), seed by seed) on fifteen seeds. One seed alone is read for
-#       direction only (a sign-flip test needs at least five seeds for p < 0.0625). Seed 14 has no 1x pair, so the
-#       budget and interaction tests stay on fourteen seeds.
+#       direction only. Seed 14 has no 1x pair, so the budget and interaction tests stay on fourteen seeds.
 torchrl-suas reproduce preset=tuned_warm_d005_x2_sel "seeds=[14]" suite=strongest episodes=50 workers=2 \
   progress=false run_dir=wx2p-seed14
 # Shipped (tools/ship_policy.py): nominal_tuned_seed14 (seed14/nominal/checkpoints/final.pt),
