@@ -47,7 +47,7 @@ def test_reproduce_sweeps_the_checkpoint_chosen_on_validation_traffic(tmp_path):
 
 
 @pytest.mark.parametrize("preset, suffix, reproduced_from", [
-    ("tuned_warm_d005_sel", "_warm_d005_sel_tuned", 10), ("tuned_warm_d005_x2_sel", "_warm_d005_x2_sel_tuned", None)])
+    ("tuned_warm_d005_sel", "_warm_d005_sel_tuned", 10), ("tuned_warm_d005_x2_sel", "_warm_d005_x2_sel_tuned", 14)])
 def test_the_preset_trains_and_selects_as_the_shipped_selected_runs(preset, suffix, reproduced_from):
     """Each selection preset is the procedure of its shipped ``<policy><suffix>[_seed<k>]``: the same
     phase-2 configs (up to where they ran). Seeds before ``reproduced_from`` (all of them if None) were
