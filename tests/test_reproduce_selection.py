@@ -50,7 +50,7 @@ def test_reproduce_sweeps_the_checkpoint_chosen_on_validation_traffic(tmp_path):
     ("tuned_warm_d005_sel", "_warm_d005_sel_tuned", 10), ("tuned_warm_d005_x2_sel", "_warm_d005_x2_sel_tuned", 14)])
 def test_the_preset_trains_and_selects_as_the_shipped_selected_runs(preset, suffix, reproduced_from):
     """Each selection preset is the procedure of its shipped ``<policy><suffix>[_seed<k>]``: the same
-    phase-2 configs (up to where they ran). Seeds before ``reproduced_from`` (all of them if None) were
+    phase-2 configs (up to where they ran). Seeds before ``reproduced_from`` were
     trained by ``robust`` and selected by ``tools/select_checkpoint.py`` with the validation sweep their
     ``command`` records; later seeds by ``reproduce preset=<preset>`` itself (teacher: the run's own
     phase-1 stage)."""
@@ -61,11 +61,11 @@ def test_the_preset_trains_and_selects_as_the_shipped_selected_runs(preset, suff
     cfg = parse_config(ReproduceConfig, [f"preset={preset}"])
     schema = PHASES["robust"][0]
     seeds = shipped_seeds(preset)
-    assert seeds[:10] == list(range(10)) and (reproduced_from is None or len(seeds) > reproduced_from)
+    assert seeds[:10] == list(range(10)) and len(seeds) > reproduced_from
     assert cfg.resolved_selection() == {**SELECTION_DEFAULTS, "enabled": True}
     for k in seeds:
         teacher = "nominal_tuned" + (f"_seed{k}" if k else "")
-        by_reproduce = reproduced_from is not None and k >= reproduced_from
+        by_reproduce = k >= reproduced_from
         where = ("run_dir", "resume", "threads", "progress") + (("teacher",) if by_reproduce else ())
         for name in ("robust", "neither"):
             meta = json.loads(shipped_path(f"{name}{suffix}" + (f"_seed{k}" if k else ""))
