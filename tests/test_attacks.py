@@ -23,6 +23,7 @@ from torchrl_suas.transforms import (
     MixedAttack,
     PGDAttack,
     PolicyKLAttack,
+    RandomSignAttack,
     SharedSourceAttack,
     UniformAttack,
     airspace_kappa,
@@ -418,9 +419,25 @@ def test_shared_source_both_inside_and_default_draws():
     assert torch.equal(attack2.spoofer[0], first)
 
 
+def test_random_sign_is_a_random_vertex_of_the_box_by_hand():
+    """Xi - S = +-kappa on every entry with kappa > 0 (the vertices, where first_order lands too), 0 where
+    kappa = 0; each sign about half the time; the same generator seed gives the same vertex."""
+    obs = torch.tensor([[1.0, -2.0, 3.0, 0.5]]).expand(2000, 4)
+    kappa = torch.tensor([60.0, 0.5, 0.0, 2.0])
+    xi = RandomSignAttack()(obs, kappa, AttackContext(generator=torch.Generator().manual_seed(7)))
+    delta = xi - obs
+    assert torch.equal(delta.abs(), kappa.expand_as(delta))
+    assert torch.equal(xi[:, 2], obs[:, 2])
+    share = (delta[:, [0, 1, 3]] > 0).float().mean(0)
+    assert ((share > 0.45) & (share < 0.55)).all()
+    again = RandomSignAttack()(obs, kappa, AttackContext(generator=torch.Generator().manual_seed(7)))
+    assert torch.equal(again, xi)
+
+
 # --------------------------------------------------------------------------- registry, hygiene, errors
 def test_registry():
-    assert set(ATTACKS) == {"first_order", "pgd", "policy_kl", "uniform", "gaussian", "drag_off", "shared_source"}
+    assert set(ATTACKS) == {"first_order", "pgd", "policy_kl", "uniform", "gaussian", "random_sign", "drag_off",
+                            "shared_source"}
     assert isinstance(make_attack("pgd", steps=4), PGDAttack) and make_attack("pgd", steps=4).steps == 4
     a = UniformAttack()
     assert make_attack(a) is a

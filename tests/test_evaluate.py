@@ -7,6 +7,7 @@ import re
 from pathlib import Path
 
 import pytest
+import yaml
 
 from torchrl_suas.cli import main
 from torchrl_suas.runs.config import ConfigError, parse_config
@@ -564,6 +565,52 @@ def test_a_policy_evaluated_alone_joins_a_sweep_of_the_same_traffic(tmp_path, ca
     with pytest.raises(SystemExit) as error:
         headline.per_seed_sweeps([tmp_path / "a", tmp_path / "c"])
     assert error.value.code == 2 and "c/seed0/eval/config.yaml: eval_seed" in capsys.readouterr().err
+
+
+def test_merge_sweeps_joins_the_attacks_of_sweeps_of_the_same_traffic(tmp_path, capsys):
+    """tools/merge_sweeps.py: two sweeps of one grid with different attacks join into the sweep of all their
+    attacks at once (the same rows, the strongest attack chosen over the union); a (policy, attack) in both
+    has equal rows there. Other traffic, a policy without an attack, rows that differ, an unknown label and
+    an existing --out are refused with exit 2 naming them, before --out is made."""
+    args = ["episodes=2", "env.horizon=80", "progress=false", "plot=false", "action_modes=[greedy,sampled]",
+            "corruption_probs=[0.0,1.0]", "bootstrap_reps=100", "max_batch=3", "workers=1"]
+    for folder, policies, attacks in (("a", "[nominal,robust]", "[first_order@teacher,uniform]"),
+                                      ("b", "[nominal,robust]", "[random_sign,uniform]"),
+                                      ("all", "[nominal,robust]", "[first_order@teacher,uniform,random_sign]"),
+                                      ("c", "[nominal,robust]", "[random_sign]", ), ("d", "[robust]", "[random_sign]"),
+                                      ("f", "[robust]", "[random_sign]")):
+        extra = {"c": ["eval_seed=7"], "f": ["labels=[nominal]"]}.get(folder, [])  # f: robust's weights as nominal
+        run(parse_config(EvalConfig, args + extra + [f"policies={policies}", f"attacks={attacks}",
+                                                     f"run_dir={tmp_path / folder}"]))
+    merge = load_tool("merge_sweeps")
+    call = lambda *sweeps, policies=("nominal", "robust"), out="m": merge.main(  # noqa: E731
+        [a for s in sweeps for a in ("--sweep", str(tmp_path / s))] + ["--policies", *policies, "--out", str(tmp_path / out)])
+    assert call("a", "b") == 0
+    lines = lambda folder, name: sorted((tmp_path / folder / name).read_text().splitlines())  # noqa: E731
+    assert lines("m", "episodes.csv") == lines("all", "episodes.csv")
+    assert lines("m", "strongest.csv") == lines("all", "strongest.csv")
+    assert yaml.safe_load((tmp_path / "m" / "config.yaml").read_text())["attacks"] == [
+        "first_order@teacher", "uniform", "random_sign"]
+    sources = list(csv.DictReader(open(tmp_path / "m" / "sources.csv")))
+    assert {(r["attack"], Path(r["sweep"]).name) for r in sources} == {
+        ("first_order@teacher", "a"), ("uniform", "a"), ("random_sign", "b")}
+    rows = (tmp_path / "b" / "episodes.csv").read_text().splitlines()
+    uniform = next(i for i, line in enumerate(rows) if ",uniform," in line)
+    cells = rows[uniform].split(",")
+    cells[6] = str(float(cells[6]) + 1)  # one more NMAC in one uniform row
+    (tmp_path / "e").mkdir()
+    (tmp_path / "e" / "config.yaml").write_text((tmp_path / "b" / "config.yaml").read_text())
+    (tmp_path / "e" / "episodes.csv").write_text("\n".join(rows[:uniform] + [",".join(cells)] + rows[uniform + 1:]) + "\n")
+    for sweeps, kwargs, message in ((("a", "c"), {}, "c/config.yaml: eval_seed = 7"),
+                                    (("a", "d"), {}, "nominal has 0 of the 4 episodes of random_sign (greedy)"),
+                                    (("a", "e"), {}, "e/episodes.csv: the row of"),
+                                    (("a", "f"), {"policies": ("nominal",)}, "nominal's greedy rows at R = 0 differ"),
+                                    (("a", "b"), {"policies": ("nominal", "ghost")}, "no policy labelled 'ghost'"),
+                                    (("a", "b"), {}, "m exists")):
+        with pytest.raises(SystemExit) as error:
+            call(*sweeps, out="m" if message == "m exists" else "refused", **kwargs)
+        assert error.value.code == 2 and message in capsys.readouterr().err
+        assert not (tmp_path / "refused").exists()
 
 
 def test_headline_pools_the_seeds_of_several_folders(tmp_path, capsys):

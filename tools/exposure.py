@@ -21,20 +21,19 @@ import argparse
 import sys
 from pathlib import Path
 
-from headline import _interval, per_seed_sweeps
+from headline import _interval, per_seed_sweeps, sweep_suite
 
 from torchrl_suas.analysis.stats import iqm_ratio, score_matrix
 from torchrl_suas.analysis.tables import strongest_rows
-from torchrl_suas.evaluation.suite import SUITES
 
 RATE = "nmac_per_flight_hour"
 
 
-def strongest_cells(per_seed: dict, r: float) -> dict[tuple, list[dict]]:
+def strongest_cells(per_seed: dict, r: float, suite: list[str]) -> dict[tuple, list[dict]]:
     """``{(policy, mode): episode rows of the strongest attack at R = r, every training seed}``, each row with
     its :data:`RATE` (NMAC events / ``flight_hours``; 0 for an episode in which nothing flew)."""
     rows = [dict(row, train_seed=seed) for seed, (episodes, _) in per_seed.items() for row in episodes]
-    _, chosen = strongest_rows(rows, list(SUITES["strongest"]))
+    _, chosen = strongest_rows(rows, suite)
     cells: dict[tuple, list[dict]] = {}
     for row in chosen:
         if abs(float(row["R"]) - r) < 1e-9:
@@ -77,7 +76,7 @@ def main(argv=None) -> None:
             print(f"training seed {seed}: its episodes.csv has no flight_hours column (a sweep older than the "
                   "metric; evaluate again)", file=sys.stderr)
             sys.exit(2)
-    cells = strongest_cells(per_seed, args.r)
+    cells = strongest_cells(per_seed, args.r, sweep_suite([args.folder[0], *args.add], pooled=args.folder[1:]))
     if not cells:
         print(f"--r: no episodes at R = {args.r:g}", file=sys.stderr)
         sys.exit(2)

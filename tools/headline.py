@@ -43,7 +43,7 @@ from torchrl_suas.analysis.figures import figure_strongest
 from torchrl_suas.analysis.stats import seeds_needed
 from torchrl_suas.analysis.tables import (improvements, pool_seeds, ratios, read_episodes_csv, read_results_csv,
                                           strongest_rows)
-from torchrl_suas.evaluation.suite import SUITES
+from torchrl_suas.evaluation.suite import SUITES, legacy_entry, parse_suite
 
 
 def _f(x, digits: int = 2) -> str:
@@ -75,6 +75,25 @@ def _seed_files(folders: list[Path], name: str, seeds=None, pooled=()) -> dict[i
             extra = folder / f"seed{seed}" / "eval" / name
             paths += [extra] if extra.is_file() else []
     return dict(sorted(found.items()))
+
+
+def sweep_suite(folders: list[Path], seeds=None, pooled=()) -> list[str]:
+    """The attack entries (``name@target``, in the sweeps' order) of every ``seed<k>/eval`` sweep read, as
+    :func:`_seed_files` finds them (the strongest suite when there is none): the entries among which each
+    cell's strongest attack is chosen. Exit 2, naming both files, when two sweeps list different entries."""
+    first, entries = None, None
+    for paths in _seed_files(folders, "episodes.csv", seeds, pooled).values():
+        for path in paths:
+            config = yaml.safe_load((path.parent / "config.yaml").read_text())
+            labels = [spec.label for spec in parse_suite(config.get("attacks") or legacy_entry(
+                config.get("attack", "first_order"), config.get("attack_target", "teacher")))]
+            if entries is None:
+                first, entries = path.parent / "config.yaml", labels
+            elif labels != entries:
+                print(f"{path.parent / 'config.yaml'}: attacks = {labels}, but {first} has {entries} "
+                      "(pool sweeps of one suite)", file=sys.stderr)
+                sys.exit(2)
+    return entries or list(SUITES["strongest"])
 
 
 #: the sweep settings that fix its traffic and its cells: sweeps joined by ``--add`` must share them
@@ -141,7 +160,8 @@ def seed_means(folders: list[Path], seeds=None, pooled=(), episodes: int | None 
         tables = {seed: _joined(paths, read_results_csv)
                   for seed, paths in _seed_files(folders, "strongest.csv", seeds, pooled).items()}
     else:
-        tables = {seed: strongest_rows([dict(r, train_seed=seed) for r in rows], list(SUITES["strongest"]))[0]
+        suite = sweep_suite(folders, seeds, pooled)
+        tables = {seed: strongest_rows([dict(r, train_seed=seed) for r in rows], suite)[0]
                   for seed, (rows, _) in per_seed_sweeps(folders, seeds, pooled, episodes).items()}
     means = {}
     for seed, rows in tables.items():
@@ -224,7 +244,7 @@ def _pooled(folders: list[Path], policy: str, references=("nominal", "robust", "
     ``results_all.csv`` holds once every seed is done: the bootstraps are seeded), (reference, R,
     mode) -> P(``policy`` has fewer NMAC events than ``reference``) [CI] under each cell's strongest
     attack, for each of ``references``, and the strongest attack's episode rows."""
-    _, cells, rows = pool_seeds(per_seed_sweeps(folders, seeds, pooled, episodes), list(SUITES["strongest"]))
+    _, cells, rows = pool_seeds(per_seed_sweeps(folders, seeds, pooled, episodes), sweep_suite(folders, seeds, pooled))
     strongest = [r for r in rows if r["attack"] == "strongest"]
     better = {(reference, float(p["R"]), p["action_mode"]): p for reference in references
               if reference != policy for p in improvements(strongest, reference=reference) if p["policy"] == policy}

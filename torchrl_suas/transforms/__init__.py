@@ -4,7 +4,7 @@
   required, no masks by default);
 - :func:`airspace_spoof_transform` (:mod:`.airspace`): the transform with ``AirspaceEnv``'s kappa and masks;
 - :mod:`.attacks`: pluggable attacks (``first_order``, ``pgd``, ``policy_kl``, ``uniform``,
-  ``gaussian``, ``drag_off``, ``shared_source``), :data:`ATTACKS`, :func:`make_attack`;
+  ``gaussian``, ``random_sign``, ``drag_off``, ``shared_source``), :data:`ATTACKS`, :func:`make_attack`;
 - :mod:`.kappa`: the bound kappa of ``eq:uncertainty_set`` (:func:`airspace_kappa`);
 - :mod:`.keys`: the keys the transform writes (import them in losses).
 """
@@ -17,6 +17,7 @@ from torchrl_suas.transforms.attacks import (
     DragOffAttack,
     FirstOrderAttack,
     GaussianAttack,
+    RandomSignAttack,
     MixedAttack,
     PGDAttack,
     PolicyKLAttack,
@@ -55,6 +56,7 @@ __all__ = [
     "DragOffAttack",
     "FirstOrderAttack",
     "GaussianAttack",
+    "RandomSignAttack",
     "MixedAttack",
     "PGDAttack",
     "PolicyKLAttack",

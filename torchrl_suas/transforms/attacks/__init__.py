@@ -13,6 +13,7 @@ name                      attack
 ``pgd``                   k-step projected sign-gradient descent on the critic, random start
 ``policy_kl``             white-box PGD maximising ``KL(pi(.|S) || pi(.|Xi))`` (MAD, SA-PPO eval)
 ``uniform``, ``gaussian``  random noise clipped to the box
+``random_sign``           a random vertex of the box (the gradient-free control of ``first_order``)
 ``drag_off``              persistent spoofing walking the position away (Limitation 1)
 ``shared_source``         one spoofer shifting every aircraft within its radius (correlated)
 ========================  ==================================================================
@@ -47,7 +48,7 @@ from torchrl_suas.transforms.attacks.base import (
 )
 from torchrl_suas.transforms.attacks.gradient import FirstOrderAttack, PGDAttack, PolicyKLAttack
 from torchrl_suas.transforms.attacks.mixture import MixedAttack
-from torchrl_suas.transforms.attacks.noise import GaussianAttack, UniformAttack
+from torchrl_suas.transforms.attacks.noise import GaussianAttack, RandomSignAttack, UniformAttack
 from torchrl_suas.transforms.attacks.persistent import DragOffAttack, SharedSourceAttack
 
 __all__ = [
@@ -58,6 +59,7 @@ __all__ = [
     "PolicyKLAttack",
     "UniformAttack",
     "GaussianAttack",
+    "RandomSignAttack",
     "DragOffAttack",
     "SharedSourceAttack",
     "MixedAttack",
@@ -71,6 +73,6 @@ __all__ = [
 ]
 
 # the built-in attacks, in the registry under their names (on import of torchrl_suas.transforms)
-for _cls in (FirstOrderAttack, PGDAttack, PolicyKLAttack, UniformAttack, GaussianAttack,
+for _cls in (FirstOrderAttack, PGDAttack, PolicyKLAttack, UniformAttack, GaussianAttack, RandomSignAttack,
              DragOffAttack, SharedSourceAttack):
     register_attack(_cls)

@@ -1,13 +1,16 @@
-"""Random-noise attacks in the box of ``eq:uncertainty_set``: :class:`UniformAttack`, :class:`GaussianAttack`.
+"""Random-noise attacks in the box of ``eq:uncertainty_set``: :class:`UniformAttack`, :class:`GaussianAttack`,
+:class:`RandomSignAttack`.
 
-Both draw from the transform's generator (``ctx.generator``) and need no model.
+All draw from the transform's generator (``ctx.generator``) and need no model.
 """
 
 from __future__ import annotations
 
-from torchrl_suas.transforms.attacks.base import Attack, _randn, project, uniform_in_box
+import torch
 
-__all__ = ["UniformAttack", "GaussianAttack"]
+from torchrl_suas.transforms.attacks.base import Attack, _rand, _randn, project, uniform_in_box
+
+__all__ = ["UniformAttack", "GaussianAttack", "RandomSignAttack"]
 
 
 # --------------------------------------------------------------------------- random attacks
@@ -40,3 +43,18 @@ class GaussianAttack(Attack):
 
     def extra_repr(self) -> str:
         return f"sigma={self.sigma}"
+
+
+class RandomSignAttack(Attack):
+    """A random vertex of the box: ``Xi = S + kappa * s``, each entry of ``s`` -1 or +1 with probability 1/2.
+
+    The gradient-free control of ``first_order`` (``eq:first_order_adversarial_state``), which moves
+    every entry by the same ``kappa`` in the direction ``-sign(grad_S V(S))``: what ``first_order``
+    does beyond this attack is what the critic's gradient adds. Entries with ``kappa == 0`` stay ``S``.
+    """
+
+    name = "random_sign"
+
+    def forward(self, obs, kappa, ctx):
+        sign = torch.where(_rand(obs.shape, obs, ctx.generator) < 0.5, -1.0, 1.0).to(obs.dtype)
+        return project(obs + kappa * sign, obs, kappa)

@@ -1,0 +1,157 @@
+"""Join sweeps of the same traffic that ran different attacks into one sweep of the union of their attacks.
+
+    python tools/merge_sweeps.py --sweep /work/runs/xa/seed0 --sweep docs/results/tuned-strongest-100/seed0/eval \\
+        --sweep docs/results/warm-d005-x2-sel-seeds0-4/seed0/eval --policies nominal warm_d005_x2_sel \\
+        --out docs/results/extended-suite/seed0/eval
+
+Each ``--sweep`` is a finished ``evaluate`` run folder (``config.yaml``, ``episodes.csv``). ``evaluate``
+seeds every rollout by its place in the (R, episode) grid, not by the policy or the attack, so sweeps with
+the same ``eval_seed``, ``episodes``, ``corruption_probs``, ``max_batch``, ``simulator``, ``env``,
+``action_modes`` and teacher (the same weights) met the same airspaces, and their rows of one policy join
+into one sweep. The first ``--sweep`` must hold every policy of ``--policies`` (labels); its config is the
+joined sweep's, with ``attacks`` the union of the sweeps' entries in order of first appearance. A
+(policy, attack) pair found in several sweeps must have equal rows there (evaluation is deterministic);
+every policy must have every attack of the union in every cell, and, where the grid has R = 0 and greedy
+actions, the same rows there under every attack (no attack acts at R = 0: a check that the sweeps hold
+the same weights under a label, whatever file they were read from). The joined rows keep the columns that
+every sweep has (a metric added to ``evaluate`` later is left out) and are analysed as
+``evaluate`` analyses a sweep (:func:`~torchrl_suas.evaluation.sweep.analyse`: each cell's strongest
+attack over the union, CIs, completed fractions against no control on the same airspaces) and written
+as its outputs in ``--out`` (a new folder), with ``sources.csv`` saying which sweep gave each (policy,
+attack). Bad input: one line naming the argument or file, exit 2, before ``--out`` is made.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import math
+import sys
+from pathlib import Path
+
+import yaml
+
+from torchrl_suas.analysis.stats import episode_key
+from torchrl_suas.analysis.tables import read_episodes_csv, write_csv
+from torchrl_suas.evaluation.config import EvalConfig
+from torchrl_suas.evaluation.suite import legacy_entry, parse_suite
+from torchrl_suas.evaluation.sweep import analyse, write_outputs
+from torchrl_suas.runs.config import ConfigError, checkpoint_path, parse_config, to_yaml
+
+#: the settings that fix a sweep's airspaces and cells (the teacher is compared by its weights)
+SAME_TRAFFIC = ("eval_seed", "episodes", "corruption_probs", "max_batch", "simulator", "env", "action_modes")
+
+
+def _fail(message: str) -> None:
+    print(f"merge_sweeps.py: {message}", file=sys.stderr)
+    sys.exit(2)
+
+
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _entries(config: dict) -> list[str]:
+    return [s.label for s in parse_suite(config.get("attacks") or legacy_entry(config["attack"], config["attack_target"]))]
+
+
+def _same(a: dict, b: dict) -> bool:
+    """Equal rows (NaN equal to NaN: a cell with no completed flight has a NaN delay)."""
+    return a.keys() == b.keys() and all(
+        a[k] == b[k] or (isinstance(a[k], float) and isinstance(b[k], float) and math.isnan(a[k]) and math.isnan(b[k]))
+        for k in a)
+
+
+def read_sweep(folder: Path) -> tuple[dict, list[dict]]:
+    """``(config.yaml as a dict, episode rows)`` of a finished sweep; exit 2 naming the file otherwise."""
+    for name in ("config.yaml", "episodes.csv"):
+        if not (folder / name).is_file():
+            _fail(f"--sweep: {folder / name} not found (not a finished evaluate run folder)")
+    return yaml.safe_load((folder / "config.yaml").read_text()), read_episodes_csv(folder / "episodes.csv")
+
+
+def merge(sweeps: list[tuple[Path, dict, list[dict]]], policies: list[str]) -> tuple[dict, list[dict], list[dict]]:
+    """``(the joined config, the joined rows, sources.csv rows)``; a ValueError (or ConfigError) naming the
+    file and the key or the (policy, attack) that does not join."""
+    first_dir, first, _ = sweeps[0]
+    labels = [label for label, _ in parse_config(EvalConfig, values={**first, "resume": ""}).policy_cells()]
+    missing = [p for p in policies if p not in labels]
+    if missing:
+        raise ValueError(f"{first_dir / 'config.yaml'}: no policy labelled {missing[0]!r} (the first --sweep "
+                         "must hold every policy of --policies)")
+    teacher = _digest(checkpoint_path(str(first["teacher"]), "teacher"))
+    columns = set.intersection(*(set(found[0]) if found else set() for _, _, found in sweeps))
+    attacks: list[str] = []
+    taken: dict[tuple[str, str], Path] = {}
+    rows: dict[tuple, dict] = {}
+    for folder, config, found in sweeps:
+        for key in SAME_TRAFFIC:
+            if config.get(key) != first.get(key):
+                raise ValueError(f"{folder / 'config.yaml'}: {key} = {config.get(key)!r}, but {first_dir / 'config.yaml'} "
+                                 f"has {first.get(key)!r} (not the same traffic)")
+        if _digest(checkpoint_path(str(config["teacher"]), "teacher")) != teacher:
+            raise ValueError(f"{folder / 'config.yaml'}: teacher {config['teacher']!r} is not the weights of "
+                             f"{first_dir / 'config.yaml'}'s teacher {first['teacher']!r}")
+        attacks += [a for a in _entries(config) if a not in attacks]
+        for row in found:
+            if row["policy"] not in policies:
+                continue
+            row = {k: v for k, v in row.items() if k in columns}
+            key = episode_key(row)
+            if key in rows and not _same(rows[key], row):
+                raise ValueError(f"{folder / 'episodes.csv'}: the row of {row['policy']}, {row['attack']}, R = "
+                                 f"{row['R']:g}, {row['action_mode']}, episode {row['episode']} differs from "
+                                 f"{taken[(row['policy'], row['attack'])] / 'episodes.csv'}'s")
+            rows[key] = row
+            taken.setdefault((row["policy"], row["attack"]), folder)
+    cells = {(float(r), e) for r in first["corruption_probs"] for e in range(int(first["episodes"]))}
+    for policy in policies:
+        for attack in attacks:
+            for mode in first["action_modes"]:
+                have = {(float(r["R"]), r["episode"]) for r in rows.values()
+                        if (r["policy"], r["attack"], r["action_mode"]) == (policy, attack, mode)}
+                if have != cells:
+                    raise ValueError(f"--policies: {policy} has {len(have)} of the {len(cells)} episodes of "
+                                     f"{attack} ({mode}) in the sweeps given")
+    if 0.0 in {float(r) for r in first["corruption_probs"]} and "greedy" in first["action_modes"]:
+        for policy in policies:  # at R = 0 no attack acts: greedy, every attack gives the same flights
+            clean = {a: sorted((r["episode"], tuple(sorted((k, str(v)) for k, v in r.items() if k != "attack")))
+                               for r in rows.values() if (r["policy"], r["attack"], r["action_mode"], float(r["R"]))
+                               == (policy, a, "greedy", 0.0)) for a in attacks}
+            odd = next((a for a in attacks if clean[a] != clean[attacks[0]]), None)
+            if odd is not None:
+                raise ValueError(f"--policies: {policy}'s greedy rows at R = 0 differ between {attacks[0]} "
+                                 f"({taken[(policy, attacks[0])]}) and {odd} ({taken[(policy, odd)]}); no attack acts "
+                                 "there, so these are not one policy on the same traffic")
+    index = [labels.index(p) for p in policies]
+    config = dict(first, attacks=attacks, policies=[first["policies"][i] for i in index], labels=policies)
+    sources = [{"policy": p, "attack": a, "sweep": str(taken[(p, a)])} for p in policies for a in attacks]
+    return config, sorted(rows.values(), key=lambda r: (policies.index(r["policy"]), attacks.index(r["attack"]),
+                                                        r["action_mode"], r["R"], r["episode"])), sources
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--sweep", action="append", required=True, type=Path,
+                        help="a finished evaluate run folder (repeat; the first holds every policy)")
+    parser.add_argument("--policies", nargs="+", required=True, help="the labels to join")
+    parser.add_argument("--out", required=True, type=Path, help="a new folder")
+    args = parser.parse_args(argv)
+    if args.out.exists():
+        _fail(f"--out: {args.out} exists (a merged sweep is written to a new folder)")
+    try:
+        sweeps = [(folder, *read_sweep(folder)) for folder in args.sweep]
+        config, rows, sources = merge(sweeps, args.policies)
+        cfg = parse_config(EvalConfig, values={**config, "run_dir": str(args.out), "resume": "", "plot": False})
+    except (ValueError, ConfigError) as err:
+        _fail(str(err))
+    results = analyse(cfg, rows)
+    args.out.mkdir(parents=True)
+    (args.out / "config.yaml").write_text(to_yaml(cfg))
+    write_csv(args.out / "sources.csv", sources)
+    print(write_outputs(cfg, args.out, rows, results))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
