@@ -487,6 +487,32 @@ def _hand_sweeps(root, nmac: dict, episodes: int = 4, hours: dict | None = None)
         (folder / "summary.csv").write_text(summary)
 
 
+def test_attack_table_by_hand(tmp_path, capsys):
+    """``tools/attack_table.py``: at R = 0.95 greedy, first_order@teacher has 3 and 2 NMAC events per episode on
+    seeds 0 and 1, random_sign 1 and 4: each mean 2.50 and each the strongest in one seed; random_sign, outside
+    the suite given, beats it in seed 1 by 2; first_order - random_sign is +2 and -2 seed by seed (mean 0, p
+    1). An attack that the sweeps do not have is refused with exit 2 naming it."""
+    header = "policy,train_seed,R,action_mode,attack,episode,nmac_events,min_separation,nmac_time,completed_flights," \
+             "mean_delay,los_events,mean_flight_time,spawned,deferrals\n"
+    for seed, nmac in ((0, {"first_order@teacher": 3, "random_sign": 1}), (1, {"first_order@teacher": 2, "random_sign": 4})):
+        folder = tmp_path / f"seed{seed}" / "eval"
+        folder.mkdir(parents=True)
+        (folder / "config.yaml").write_text(f"eval_seed: {20000 + 1000 * seed}\nepisodes: 2\n"
+                                            "attacks: [first_order@teacher, random_sign]\n")
+        (folder / "episodes.csv").write_text(header + "".join(
+            f"robust,{seed},0.95,greedy,{a},{e},{n},100,0,20,10,0,400,22,0\n" for a, n in nmac.items() for e in range(2)))
+        (folder / "summary.csv").write_text("policy,R,action_mode,attack,completed_fraction\n")
+    tool = load_tool("attack_table")
+    assert tool.main([str(tmp_path), "--r", "0.95", "--suite", "first_order@teacher",
+                      "--minus", "first_order@teacher", "random_sign"]) == 0
+    rows = [[c.strip() for c in line.strip("|").split("|")] for line in capsys.readouterr().out.splitlines()
+            if line.startswith("| 0.95")]
+    assert rows == [["0.95", "greedy", "robust", "2.50 (1)", "2.50 (1)", "1 of 2 (+2.00)"],
+                    ["0.95", "greedy", "robust", "0.00 [-2.00, 2.00]", "1.000", "1 of 2"]]
+    assert tool.main([str(tmp_path), "--suite", "first_order@teacher", "--minus", "first_order@teacher", "pgd@teacher"]) == 2
+    assert "--minus: 'pgd@teacher' is not an attack of the sweeps" in capsys.readouterr().err
+
+
 def test_scoreboard_row_by_hand(tmp_path, capsys):
     """``tools/scoreboard.py``: over two seeds, robust has 1 NMAC event per episode at R = 0.95 against
     nominal's 3 (ratio 1/3 with a degenerate CI, P(< nominal) 1) and 0 against neither's 1 at R = 0.5
@@ -605,7 +631,7 @@ def test_merge_sweeps_joins_the_attacks_of_sweeps_of_the_same_traffic(tmp_path, 
                                     (("a", "d"), {}, "nominal has 0 of the 4 episodes of random_sign (greedy)"),
                                     (("a", "e"), {}, "e/episodes.csv: the row of"),
                                     (("a", "f"), {"policies": ("nominal",)}, "nominal's greedy rows at R = 0 differ"),
-                                    (("a", "b"), {"policies": ("nominal", "ghost")}, "no policy labelled 'ghost'"),
+                                    (("a", "b"), {"policies": ("nominal", "ghost")}, "no --sweep holds every one of"),
                                     (("a", "b"), {}, "m exists")):
         with pytest.raises(SystemExit) as error:
             call(*sweeps, out="m" if message == "m exists" else "refused", **kwargs)

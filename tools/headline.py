@@ -78,9 +78,11 @@ def _seed_files(folders: list[Path], name: str, seeds=None, pooled=()) -> dict[i
 
 
 def sweep_suite(folders: list[Path], seeds=None, pooled=()) -> list[str]:
-    """The attack entries (``name@target``, in the sweeps' order) of every ``seed<k>/eval`` sweep read, as
-    :func:`_seed_files` finds them (the strongest suite when there is none): the entries among which each
-    cell's strongest attack is chosen. Exit 2, naming both files, when two sweeps list different entries."""
+    """The entries among which each cell's strongest attack is chosen: the attack entries (``name@target``,
+    in the sweeps' order) of every ``seed<k>/eval`` sweep read, as :func:`_seed_files` finds them, then the
+    other entries of the strongest suite (no row has them, so they are never chosen; with them a sweep of
+    one attack still gets its ``attack="strongest"`` rows from ``pool_seeds``). Exit 2, naming both files,
+    when two sweeps list different entries."""
     first, entries = None, None
     for paths in _seed_files(folders, "episodes.csv", seeds, pooled).values():
         for path in paths:
@@ -93,7 +95,8 @@ def sweep_suite(folders: list[Path], seeds=None, pooled=()) -> list[str]:
                 print(f"{path.parent / 'config.yaml'}: attacks = {labels}, but {first} has {entries} "
                       "(pool sweeps of one suite)", file=sys.stderr)
                 sys.exit(2)
-    return entries or list(SUITES["strongest"])
+    entries = entries or []
+    return entries + [a for a in SUITES["strongest"] if a not in entries]
 
 
 #: the sweep settings that fix its traffic and its cells: sweeps joined by ``--add`` must share them

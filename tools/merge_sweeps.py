@@ -1,15 +1,17 @@
 """Join sweeps of the same traffic that ran different attacks into one sweep of the union of their attacks.
 
-    python tools/merge_sweeps.py --sweep /work/runs/xa/seed0 --sweep docs/results/tuned-strongest-100/seed0/eval \\
-        --sweep docs/results/warm-d005-x2-sel-seeds0-4/seed0/eval --policies nominal warm_d005_x2_sel \\
-        --out docs/results/extended-suite/seed0/eval
+    python tools/merge_sweeps.py --sweep docs/results/tuned-strongest-100/seed0/eval \\
+        --sweep docs/results/warm-d005-x2-sel-seeds0-4/seed0/eval \\
+        --sweep docs/results/extended-suite-seeds0-4/gradient-free/seed0 --policies nominal warm_d005_x2_sel \\
+        --out /work/runs/joined/seed0/eval
 
 Each ``--sweep`` is a finished ``evaluate`` run folder (``config.yaml``, ``episodes.csv``). ``evaluate``
 seeds every rollout by its place in the (R, episode) grid, not by the policy or the attack, so sweeps with
 the same ``eval_seed``, ``episodes``, ``corruption_probs``, ``max_batch``, ``simulator``, ``env``,
 ``action_modes`` and teacher (the same weights) met the same airspaces, and their rows of one policy join
-into one sweep. The first ``--sweep`` must hold every policy of ``--policies`` (labels); its config is the
-joined sweep's, with ``attacks`` the union of the sweeps' entries in order of first appearance. A
+into one sweep. The config of the first ``--sweep`` that holds every policy of ``--policies`` (labels) is
+the joined sweep's, with ``attacks`` the union of the sweeps' entries in order of first appearance in
+``--sweep`` order (ties between entries, and R = 0, go to the first: list the suite's sweeps first). A
 (policy, attack) pair found in several sweeps must have equal rows there (evaluation is deterministic);
 every policy must have every attack of the union in every cell, and, where the grid has R = 0 and greedy
 actions, the same rows there under every attack (no attack acts at R = 0: a check that the sweeps hold
@@ -73,12 +75,15 @@ def read_sweep(folder: Path) -> tuple[dict, list[dict]]:
 def merge(sweeps: list[tuple[Path, dict, list[dict]]], policies: list[str]) -> tuple[dict, list[dict], list[dict]]:
     """``(the joined config, the joined rows, sources.csv rows)``; a ValueError (or ConfigError) naming the
     file and the key or the (policy, attack) that does not join."""
-    first_dir, first, _ = sweeps[0]
+    base = None
+    for folder, config, found in sweeps:
+        if set(policies) <= {r["policy"] for r in found}:
+            base = (folder, config)
+            break
+    if base is None:
+        raise ValueError(f"--policies: no --sweep holds every one of {policies}")
+    first_dir, first = base
     labels = [label for label, _ in parse_config(EvalConfig, values={**first, "resume": ""}).policy_cells()]
-    missing = [p for p in policies if p not in labels]
-    if missing:
-        raise ValueError(f"{first_dir / 'config.yaml'}: no policy labelled {missing[0]!r} (the first --sweep "
-                         "must hold every policy of --policies)")
     teacher = _digest(checkpoint_path(str(first["teacher"]), "teacher"))
     columns = set.intersection(*(set(found[0]) if found else set() for _, _, found in sweeps))
     attacks: list[str] = []
@@ -133,7 +138,7 @@ def merge(sweeps: list[tuple[Path, dict, list[dict]]], policies: list[str]) -> t
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--sweep", action="append", required=True, type=Path,
-                        help="a finished evaluate run folder (repeat; the first holds every policy)")
+                        help="a finished evaluate run folder (repeat; one holds every policy)")
     parser.add_argument("--policies", nargs="+", required=True, help="the labels to join")
     parser.add_argument("--out", required=True, type=Path, help="a new folder")
     args = parser.parse_args(argv)

@@ -34,13 +34,16 @@ for K in 0 1 2 3 4; do
     'attacks=[random_sign,uniform,drag_off,shared_source]' 'action_modes=[greedy,sampled]' \
     'corruption_probs=[0,0.15,0.35,0.5,0.95]' episodes=100 eval_seed=$((20000 + 1000 * K)) workers=1 threads=1 \
     progress=false plot=false run_dir=gradient-free/seed$K
-  # 1. join them with the suite's sweeps of the same traffic (the R = 0 greedy rows of every policy must agree)
-  python tools/merge_sweeps.py --sweep gradient-free/seed$K --sweep $D/tuned-strongest-100/seed$K/eval \
-    --sweep $D/warm-d005-x2-sel-seeds0-4/seed$K/eval --sweep $D/neither-warm-d005-x2-sel-seeds0-4/seed$K/eval \
-    --policies nominal warm_d005_x2_sel neither_warm_d005_x2_sel --out $OUT/seed$K/eval
 done
 # Copied here: gradient-free/seed<K>/ as $OUT/gradient-free/seed<K>/ (config.yaml, episodes.csv, summary.csv,
-# strongest.csv); $OUT/seed<K>/eval/ is the joined sweep.
+# strongest.csv).
+# 1. join them with the suite's sweeps of the same traffic (the R = 0 greedy rows of every policy must agree); the
+#    suite's sweeps first, so that its first entry (first_order@teacher) stays the one that stands for R = 0
+for K in 0 1 2 3 4; do
+  python tools/merge_sweeps.py --sweep $D/tuned-strongest-100/seed$K/eval --sweep $D/warm-d005-x2-sel-seeds0-4/seed$K/eval \
+    --sweep $D/neither-warm-d005-x2-sel-seeds0-4/seed$K/eval --sweep $OUT/gradient-free/seed$K \
+    --policies nominal warm_d005_x2_sel neither_warm_d005_x2_sel --out $OUT/seed$K/eval
+done
 # 2. the headline under the extended suite, beside the suite's (the same three policies, the same episodes)
 python tools/headline.py $OUT --robust warm_d005_x2_sel --vs neither_warm_d005_x2_sel --per-seed --power 1
 python tools/headline.py $D/tuned-strongest-100 --add $D/warm-d005-x2-sel-seeds0-4 \
