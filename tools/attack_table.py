@@ -1,10 +1,11 @@
 """Every attack of the sweeps of several training seeds, cell by cell: which entry does the most harm.
 
-    python tools/attack_table.py docs/results/extended-suite-seeds0-4 --r 0.5 0.95 \\
+    python tools/attack_table.py docs/results/extended-suite-seeds0-4 [--add FOLDER ...] --r 0.5 0.95 \\
         [--minus first_order@policy_critic random_sign] [--suite first_order@teacher ...]
 
 Reads ``<folder>/seed<k>/eval/episodes.csv`` of every training seed (``headline.per_seed_sweeps``; every
-sweep of one attack list, ``headline.sweep_suite``). Prints, per R of ``--r`` and action mode, one row
+sweep of one attack list, ``headline.sweep_suite``); ``--add FOLDER`` joins the policies of another
+folder's sweeps of the same seeds and traffic, as ``headline.py --add`` does. Prints, per R of ``--r`` and action mode, one row
 per policy: each attack's NMAC events per episode (the mean over the seeds of each seed's mean, and in
 brackets the seeds in which it is that cell's strongest entry), and how many seeds have an attack
 outside ``--suite`` (default ``attacks=strongest``) doing more harm than every entry of the suite, with
@@ -82,6 +83,7 @@ def _table(header: list[str], rows: list[list[str]]) -> str:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("folder", type=Path, help="a folder of seed<k>/eval sweeps")
+    parser.add_argument("--add", nargs="*", default=[], type=Path, help="folders of more policies, same traffic")
     parser.add_argument("--r", nargs="+", type=float, default=[0.5, 0.95])
     parser.add_argument("--suite", nargs="+", default=list(SUITES["strongest"]),
                         help="the entries an outside attack is compared with")
@@ -91,8 +93,9 @@ def main(argv=None) -> int:
     if not sorted(args.folder.glob("seed*/eval/episodes.csv")):
         print(f"attack_table.py: {args.folder}: no seed<k>/eval/episodes.csv", file=sys.stderr)
         return 2
-    means = seed_attack_means(per_seed_sweeps([args.folder]))
-    attacks = [a for a in sweep_suite([args.folder]) if any(a in per_attack for per_attack in means.values())]
+    folders = [args.folder, *args.add]
+    means = seed_attack_means(per_seed_sweeps(folders))
+    attacks = [a for a in sweep_suite(folders) if any(a in per_attack for per_attack in means.values())]
     for name, entries in (("--suite", args.suite), ("--minus", args.minus or [])):
         unknown = [a for a in entries if a not in attacks]
         if unknown:
