@@ -58,10 +58,22 @@ def _entries(config: dict) -> list[str]:
 
 
 def _same(a: dict, b: dict) -> bool:
-    """Equal rows (NaN equal to NaN: a cell with no completed flight has a NaN delay)."""
-    return a.keys() == b.keys() and all(
-        a[k] == b[k] or (isinstance(a[k], float) and isinstance(b[k], float) and math.isnan(a[k]) and math.isnan(b[k]))
-        for k in a)
+    """Equal rows, numbers up to float32 rounding (relative 1e-6: code versions may round a metric such as
+    ``min_separation`` in its last bit) and NaN equal to NaN (no completed flight: a NaN delay)."""
+    def close(x, y) -> bool:
+        if isinstance(x, float) and isinstance(y, float):
+            return (math.isnan(x) and math.isnan(y)) or math.isclose(x, y, rel_tol=1e-6, abs_tol=1e-9)
+        return x == y
+    return a.keys() == b.keys() and all(close(a[k], b[k]) for k in a)
+
+
+def _teacher(spec: str) -> Path:
+    """The teacher file a sweep's config names; a path that is gone (a worktree removed since) is read as
+    the shipped policy of its file name."""
+    try:
+        return checkpoint_path(spec, "teacher")
+    except ConfigError:
+        return checkpoint_path(Path(spec).stem, "teacher")
 
 
 def read_sweep(folder: Path) -> tuple[dict, list[dict]]:
@@ -84,7 +96,7 @@ def merge(sweeps: list[tuple[Path, dict, list[dict]]], policies: list[str]) -> t
         raise ValueError(f"--policies: no --sweep holds every one of {policies}")
     first_dir, first = base
     labels = [label for label, _ in parse_config(EvalConfig, values={**first, "resume": ""}).policy_cells()]
-    teacher = _digest(checkpoint_path(str(first["teacher"]), "teacher"))
+    teacher = _digest(_teacher(str(first["teacher"])))
     columns = set.intersection(*(set(found[0]) if found else set() for _, _, found in sweeps))
     attacks: list[str] = []
     taken: dict[tuple[str, str], Path] = {}
@@ -94,7 +106,7 @@ def merge(sweeps: list[tuple[Path, dict, list[dict]]], policies: list[str]) -> t
             if config.get(key) != first.get(key):
                 raise ValueError(f"{folder / 'config.yaml'}: {key} = {config.get(key)!r}, but {first_dir / 'config.yaml'} "
                                  f"has {first.get(key)!r} (not the same traffic)")
-        if _digest(checkpoint_path(str(config["teacher"]), "teacher")) != teacher:
+        if _digest(_teacher(str(config["teacher"]))) != teacher:
             raise ValueError(f"{folder / 'config.yaml'}: teacher {config['teacher']!r} is not the weights of "
                              f"{first_dir / 'config.yaml'}'s teacher {first['teacher']!r}")
         attacks += [a for a in _entries(config) if a not in attacks]
@@ -103,10 +115,12 @@ def merge(sweeps: list[tuple[Path, dict, list[dict]]], policies: list[str]) -> t
                 continue
             row = {k: v for k, v in row.items() if k in columns}
             key = episode_key(row)
-            if key in rows and not _same(rows[key], row):
-                raise ValueError(f"{folder / 'episodes.csv'}: the row of {row['policy']}, {row['attack']}, R = "
-                                 f"{row['R']:g}, {row['action_mode']}, episode {row['episode']} differs from "
-                                 f"{taken[(row['policy'], row['attack'])] / 'episodes.csv'}'s")
+            if key in rows:  # the first sweep's row is kept
+                if not _same(rows[key], row):
+                    raise ValueError(f"{folder / 'episodes.csv'}: the row of {row['policy']}, {row['attack']}, R = "
+                                     f"{row['R']:g}, {row['action_mode']}, episode {row['episode']} differs from "
+                                     f"{taken[(row['policy'], row['attack'])] / 'episodes.csv'}'s")
+                continue
             rows[key] = row
             taken.setdefault((row["policy"], row["attack"]), folder)
     cells = {(float(r), e) for r in first["corruption_probs"] for e in range(int(first["episodes"]))}
@@ -120,10 +134,11 @@ def merge(sweeps: list[tuple[Path, dict, list[dict]]], policies: list[str]) -> t
                                      f"{attack} ({mode}) in the sweeps given")
     if 0.0 in {float(r) for r in first["corruption_probs"]} and "greedy" in first["action_modes"]:
         for policy in policies:  # at R = 0 no attack acts: greedy, every attack gives the same flights
-            clean = {a: sorted((r["episode"], tuple(sorted((k, str(v)) for k, v in r.items() if k != "attack")))
-                               for r in rows.values() if (r["policy"], r["attack"], r["action_mode"], float(r["R"]))
-                               == (policy, a, "greedy", 0.0)) for a in attacks}
-            odd = next((a for a in attacks if clean[a] != clean[attacks[0]]), None)
+            clean = {a: {r["episode"]: dict(r, attack="") for r in rows.values()
+                         if (r["policy"], r["attack"], r["action_mode"], float(r["R"])) == (policy, a, "greedy", 0.0)}
+                     for a in attacks}
+            odd = next((a for a in attacks if not all(_same(clean[a][e], row) for e, row in clean[attacks[0]].items())),
+                       None)
             if odd is not None:
                 raise ValueError(f"--policies: {policy}'s greedy rows at R = 0 differ between {attacks[0]} "
                                  f"({taken[(policy, attacks[0])]}) and {odd} ({taken[(policy, odd)]}); no attack acts "

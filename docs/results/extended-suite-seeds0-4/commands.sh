@@ -43,6 +43,7 @@ for K in 0 1 2 3 4; do
   python tools/merge_sweeps.py --sweep $D/tuned-strongest-100/seed$K/eval --sweep $D/warm-d005-x2-sel-seeds0-4/seed$K/eval \
     --sweep $D/neither-warm-d005-x2-sel-seeds0-4/seed$K/eval --sweep $OUT/gradient-free/seed$K \
     --policies nominal warm_d005_x2_sel neither_warm_d005_x2_sel --out $OUT/seed$K/eval
+  rm $OUT/seed$K/eval/{episodes.json,summary.md}  # as in every committed sweep: episodes.csv holds the rows
 done
 # 2. the headline under the extended suite, beside the suite's (the same three policies, the same episodes)
 python tools/headline.py $OUT --robust warm_d005_x2_sel --vs neither_warm_d005_x2_sel --per-seed --power 1
