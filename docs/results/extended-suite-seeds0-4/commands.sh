@@ -49,5 +49,6 @@ done
 python tools/headline.py $OUT --robust warm_d005_x2_sel --vs neither_warm_d005_x2_sel --per-seed --power 1
 python tools/headline.py $D/tuned-strongest-100 --add $D/warm-d005-x2-sel-seeds0-4 \
   --add $D/neither-warm-d005-x2-sel-seeds0-4 --robust warm_d005_x2_sel --vs neither_warm_d005_x2_sel --per-seed --power 1
-# 3. per attack, per seed (questions 1 and 2): the summary.csv rows of every (policy, attack) at R = 0.5 and 0.95
-python tools/attack_table.py $OUT --r 0.5 0.95
+# 3. per attack over the seeds (questions 1 and 2): every entry at R = 0.5 and 0.95, and first_order@policy_critic -
+#    random_sign seed by seed (tools/attack_table.py)
+python tools/attack_table.py $OUT --r 0.5 0.95 --minus first_order@policy_critic random_sign
