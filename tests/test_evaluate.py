@@ -632,6 +632,12 @@ def test_merge_sweeps_joins_the_attacks_of_sweeps_of_the_same_traffic(tmp_path, 
     (tmp_path / "g" / "episodes.csv").write_text("\n".join(nudged) + "\n")
     assert call("a", "g", out="mg") == 0
     assert lines("mg", "strongest.csv") == lines("m", "strongest.csv")
+    # --rename: robust alone, labelled last
+    assert merge.main(["--sweep", str(tmp_path / "m"), "--policies", "robust", "--rename", "robust=last",
+                       "--out", str(tmp_path / "r")]) == 0
+    assert lines("r", "episodes.csv")[:-1] == sorted(line.replace("robust,", "last,", 1) for line in
+                                                     lines("m", "episodes.csv") if line.startswith("robust,"))
+    assert yaml.safe_load((tmp_path / "r" / "config.yaml").read_text())["labels"] == ["last"]
     uniform = next(i for i, line in enumerate(rows) if ",uniform," in line)
     cells = rows[uniform].split(",")
     cells[6] = str(float(cells[6]) + 1)  # one more NMAC in one uniform row

@@ -20,7 +20,9 @@ every sweep has (a metric added to ``evaluate`` later is left out) and are analy
 ``evaluate`` analyses a sweep (:func:`~torchrl_suas.evaluation.sweep.analyse`: each cell's strongest
 attack over the union, CIs, completed fractions against no control on the same airspaces) and written
 as its outputs in ``--out`` (a new folder), with ``sources.csv`` saying which sweep gave each (policy,
-attack). Bad input: one line naming the argument or file, exit 2, before ``--out`` is made.
+attack). ``--rename OLD=NEW`` labels policy ``OLD`` ``NEW`` in the joined sweep, e.g. a checkpoint that is
+both a run's chosen and its last one, written under either name. Bad input: one line naming the argument or
+file, exit 2, before ``--out`` is made.
 """
 
 from __future__ import annotations
@@ -156,12 +158,21 @@ def main(argv=None) -> int:
                         help="a finished evaluate run folder (repeat; one holds every policy)")
     parser.add_argument("--policies", nargs="+", required=True, help="the labels to join")
     parser.add_argument("--out", required=True, type=Path, help="a new folder")
+    parser.add_argument("--rename", nargs="*", default=[], metavar="OLD=NEW", help="relabel policies")
     args = parser.parse_args(argv)
     if args.out.exists():
         _fail(f"--out: {args.out} exists (a merged sweep is written to a new folder)")
+    rename = dict(item.partition("=")[::2] for item in args.rename)
+    bad = next((k for k, v in rename.items() if k not in args.policies or not v), None)
+    if bad is not None:
+        _fail(f"--rename: {bad!r} is not OLD=NEW with OLD one of --policies {args.policies}")
     try:
         sweeps = [(folder, *read_sweep(folder)) for folder in args.sweep]
         config, rows, sources = merge(sweeps, args.policies)
+        name = lambda p: rename.get(p, p)  # noqa: E731
+        config["labels"] = [name(p) for p in config["labels"]]
+        rows = [dict(r, policy=name(r["policy"])) for r in rows]
+        sources = [dict(r, policy=name(r["policy"])) for r in sources]
         cfg = parse_config(EvalConfig, values={**config, "run_dir": str(args.out), "resume": "", "plot": False})
     except (ValueError, ConfigError) as err:
         _fail(str(err))
