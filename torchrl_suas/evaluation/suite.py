@@ -15,7 +15,9 @@ entry                       attack
                             (the MAD attack of SA-PPO's evaluation)
 ``policy_kl@teacher``       the same on the teacher's actor (transfer)
 ``uniform``, ``gaussian``,  random and persistent attacks of :mod:`torchrl_suas.transforms.attacks`
-``drag_off``, ``shared_source``
+``random_sign``, ``drag_off``,  (``random_sign``: a random vertex of the box, the gradient-free control of
+``shared_source``           ``first_order``; ``drag_off``'s R is a per-step capture probability, each
+                            capture lasting 60 steps, so at R >= 0.15 it corrupts about 90% of the steps)
 ==========================  ===================================================================
 
 Every entry uses the same ``kappa`` box (:func:`~torchrl_suas.transforms.airspace_kappa`), so the
