@@ -63,6 +63,10 @@ stages:
   - {policy: neither_warm_d005_x2_sel, episodes: 50, seeds: [tuned-strongest-100, tuned-seeds5-9, tuned-warm-d005-sel-seeds10-13],
      add: [neither-warm-d005-x2-sel-seeds0-4, warm-d005-x2-sel-seeds5-9, warm-d005-x2-sel-seeds10-13],
      note: "warm start, 2x budget, selected, no KL terms, fourteen seeds"}
+  - {policy: warm_d005_x2_sel, control: neither_warm_d005_x2_sel, seeds: [extended-suite-seeds0-4],
+     note: "warm start, 2x budget, selected, under the suite and four gradient-free attacks (eight entries)"}
+  - {policy: neither_warm_d005_x2_sel, seeds: [extended-suite-seeds0-4],
+     note: "warm start, 2x budget, selected, no KL terms, under eight entries"}
   - {policy: warm_d005_x2_sel9, control: neither_warm_d005_x2_sel9, episodes: 50,
      seeds: [tuned-strongest-100, tuned-seeds5-9, tuned-warm-d005-sel-seeds10-13], add: [warm-d005-x2-nine-candidates],
      note: "warm start, 2x budget, selected among 9 checkpoints, fourteen seeds"}
