@@ -1,0 +1,51 @@
+run_dir: last/seed4/eval
+overwrite: false
+seed: 0
+device: cpu
+threads: 1
+progress: false
+env: {}
+logger:
+  backend: csv
+  project: torchrl-suas
+  wandb_mode: offline
+policies:
+- x2-seed4/checkpoints/final.pt
+policy: ''
+labels:
+- warm_d005_x2_last
+episodes: 100
+corruption_probs:
+- 0
+- 0.15
+- 0.35
+- 0.5
+- 0.95
+attacks:
+- first_order@teacher
+- first_order@policy_critic
+- pgd@policy_critic
+- policy_kl@policy_actor
+- random_sign
+- uniform
+- drag_off
+- shared_source
+attack: first_order
+attack_target: teacher
+teacher: nominal_tuned_seed4
+action_modes:
+- greedy
+- sampled
+greedy: true
+max_batch: 1050
+eval_seed: 24000
+bootstrap_reps: 2000
+plot: false
+workers: 1
+simulator: airspace
+backend: local
+ray:
+  address: ''
+  num_cpus_per_task: 1.0
+  max_retries: 3
+resume: ''
