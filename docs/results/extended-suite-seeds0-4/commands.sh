@@ -1,7 +1,7 @@
 #!/bin/bash
 # Issue 13 (and the strongest-attack evaluation): does the strongest suite find the worst case? Every headline of
-# docs/report-tuned.md takes, per cell, the worst of the four entries of attacks=strongest (three of them gradient
-# attacks: first_order@teacher, first_order@policy_critic, pgd@policy_critic, policy_kl@policy_actor). A policy whose
+# docs/report-tuned.md takes, per cell, the worst of the four entries of attacks=strongest (all of them gradient
+# attacks, three white-box: first_order@teacher, first_order@policy_critic, pgd@policy_critic, policy_kl@policy_actor). A policy whose
 # gradients mislead an attacker (gradient masking) would look robust to them and not to gradient-free attacks. Here the
 # library's gradient-free attacks meet the best-evidenced procedure (the selected 2x pair, warm_d005_x2_sel and its
 # neither control) and its teachers on the traffic of their test sweeps, and join those sweeps (tools/merge_sweeps.py):
