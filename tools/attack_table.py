@@ -26,6 +26,7 @@ import numpy as np
 from headline import _f, per_seed_sweeps, sweep_suite
 
 from torchrl_suas.analysis.stats import pooled_difference
+from torchrl_suas.analysis.tables import rows_table
 from torchrl_suas.evaluation.suite import SUITES
 
 
@@ -41,43 +42,43 @@ def seed_attack_means(per_seed: dict) -> dict[tuple, dict[str, dict[int, float]]
             for cell, per_attack in sums.items()}
 
 
-def attack_rows(means: dict, attacks: list[str], suite: list[str], rs: list[float]) -> list[list[str]]:
+def _cells(means: dict, rs: list[float]):
+    """``(policy, mode, R, {attack: {seed: mean}})`` of every cell at an R of ``rs``, by R, mode, policy."""
+    for (policy, mode, r), per_attack in sorted(means.items(), key=lambda kv: (kv[0][2], kv[0][1], kv[0][0])):
+        if any(abs(r - x) < 1e-9 for x in rs):
+            yield policy, mode, r, per_attack
+
+
+def attack_rows(means: dict, attacks: list[str], suite: list[str], rs: list[float]) -> list[dict]:
     """One table row per (R, mode, policy) of ``rs``: the cells of the module docstring."""
     out = []
-    for (policy, mode, r), per_attack in sorted(means.items(), key=lambda kv: (kv[0][2], kv[0][1], kv[0][0])):
-        if not any(abs(r - x) < 1e-9 for x in rs):
-            continue
+    for policy, mode, r, per_attack in _cells(means, rs):
         seeds = sorted(next(iter(per_attack.values())))
         top = {s: max(attacks, key=lambda a: (per_attack[a][s], -attacks.index(a))) for s in seeds}
-        cells = [f"{_f(np.mean([per_attack[a][s] for s in seeds]))} ({sum(top[s] == a for s in seeds)})"
-                 for a in attacks]
+        cells = {a: f"{_f(np.mean([per_attack[a][s] for s in seeds]))} ({sum(top[s] == a for s in seeds)})"
+                 for a in attacks}
         outside = [a for a in attacks if a not in suite]
         excess = [max(per_attack[a][s] for a in outside) - max(per_attack[a][s] for a in suite)
                   for s in seeds] if outside else []
         beats = [e for e in excess if e > 0]
-        out.append([f"{r:g}", mode, policy, *cells,
-                    f"{len(beats)} of {len(seeds)}" + (f" (+{_f(max(beats))})" if beats else "")])
+        out.append({"R": f"{r:g}", "mode": mode, "policy": policy, **cells,
+                    "outside the suite > the suite (largest excess)":
+                        f"{len(beats)} of {len(seeds)}" + (f" (+{_f(max(beats))})" if beats else "")})
     return out
 
 
-def minus_rows(means: dict, a: str, b: str, rs: list[float], reps: int) -> list[list[str]]:
+def minus_rows(means: dict, a: str, b: str, rs: list[float], reps: int) -> list[dict]:
     """Rows ``R, mode, policy, mean of a - b [CI], p, seeds with a > b``."""
     out = []
-    for (policy, mode, r), per_attack in sorted(means.items(), key=lambda kv: (kv[0][2], kv[0][1], kv[0][0])):
-        if not any(abs(r - x) < 1e-9 for x in rs):
-            continue
+    for policy, mode, r, per_attack in _cells(means, rs):
         seeds = sorted(per_attack[a])
         x = np.array([[per_attack[a][s] for s in seeds]])
         y = np.array([[per_attack[b][s] for s in seeds]])
         d = pooled_difference(x, y, reps=reps)
-        out.append([f"{r:g}", mode, policy, f"{_f(d['mean'])} [{_f(d['lo'])}, {_f(d['hi'])}]", _f(d["p"], 3),
-                    f"{int((x > y).sum())} of {len(seeds)}"])
+        out.append({"R": f"{r:g}", "mode": mode, "policy": policy,
+                    "mean [95% CI]": f"{_f(d['mean'])} [{_f(d['lo'])}, {_f(d['hi'])}]", "sign-flip p": _f(d["p"], 3),
+                    f"seeds with {a} > {b}": f"{int((x > y).sum())} of {len(seeds)}"})
     return out
-
-
-def _table(header: list[str], rows: list[list[str]]) -> str:
-    return "\n".join(["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-                     + ["| " + " | ".join(row) + " |" for row in rows])
 
 
 def main(argv=None) -> int:
@@ -103,13 +104,11 @@ def main(argv=None) -> int:
             return 2
     print("NMAC events per episode, the mean over training seeds of each seed's mean (in brackets: the seeds in which "
           "the entry is the cell's strongest)\n")
-    print(_table(["R", "mode", "policy", *attacks, "outside the suite > the suite (largest excess)"],
-                 attack_rows(means, attacks, args.suite, args.r)))
+    print(rows_table(attack_rows(means, attacks, args.suite, args.r)))
     if args.minus:
         a, b = args.minus
         print(f"\n{a} - {b}, seed by seed\n")
-        print(_table(["R", "mode", "policy", "mean [95% CI]", "sign-flip p", f"seeds with {a} > {b}"],
-                     minus_rows(means, a, b, args.r, args.reps)))
+        print(rows_table(minus_rows(means, a, b, args.r, args.reps)))
     return 0
 
 

@@ -77,6 +77,13 @@ def _seed_files(folders: list[Path], name: str, seeds=None, pooled=()) -> dict[i
     return dict(sorted(found.items()))
 
 
+def sweep_entries(config: dict) -> list[str]:
+    """The attack entries (``name@target``, in order) of a sweep's ``config.yaml``: ``attacks``, or the
+    single entry of the older ``attack`` / ``attack_target`` keys."""
+    return [spec.label for spec in parse_suite(config.get("attacks") or legacy_entry(
+        config.get("attack", "first_order"), config.get("attack_target", "teacher")))]
+
+
 def sweep_suite(folders: list[Path], seeds=None, pooled=()) -> list[str]:
     """The entries among which each cell's strongest attack is chosen: the attack entries (``name@target``,
     in the sweeps' order) of every ``seed<k>/eval`` sweep read, as :func:`_seed_files` finds them, then the
@@ -86,9 +93,7 @@ def sweep_suite(folders: list[Path], seeds=None, pooled=()) -> list[str]:
     first, entries = None, None
     for paths in _seed_files(folders, "episodes.csv", seeds, pooled).values():
         for path in paths:
-            config = yaml.safe_load((path.parent / "config.yaml").read_text())
-            labels = [spec.label for spec in parse_suite(config.get("attacks") or legacy_entry(
-                config.get("attack", "first_order"), config.get("attack_target", "teacher")))]
+            labels = sweep_entries(yaml.safe_load((path.parent / "config.yaml").read_text()))
             if entries is None:
                 first, entries = path.parent / "config.yaml", labels
             elif labels != entries:

@@ -34,16 +34,18 @@ import sys
 from pathlib import Path
 
 import yaml
+from headline import SAME_TRAFFIC as JOINED_TRAFFIC
+from headline import sweep_entries
 
 from torchrl_suas.analysis.stats import episode_key
 from torchrl_suas.analysis.tables import read_episodes_csv, write_csv
 from torchrl_suas.evaluation.config import EvalConfig
-from torchrl_suas.evaluation.suite import legacy_entry, parse_suite
 from torchrl_suas.evaluation.sweep import analyse, write_outputs
 from torchrl_suas.runs.config import ConfigError, checkpoint_path, parse_config, to_yaml
 
-#: the settings that fix a sweep's airspaces and cells (the teacher is compared by its weights)
-SAME_TRAFFIC = ("eval_seed", "episodes", "corruption_probs", "max_batch", "simulator", "env", "action_modes")
+#: the settings that fix a sweep's airspaces and cells: ``headline.py``'s but the attacks, which differ here
+#: (the teacher is compared by its weights)
+SAME_TRAFFIC = tuple(key for key in JOINED_TRAFFIC if key != "attacks")
 
 
 def _fail(message: str) -> None:
@@ -53,10 +55,6 @@ def _fail(message: str) -> None:
 
 def _digest(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
-def _entries(config: dict) -> list[str]:
-    return [s.label for s in parse_suite(config.get("attacks") or legacy_entry(config["attack"], config["attack_target"]))]
 
 
 def _same(a: dict, b: dict) -> bool:
@@ -111,7 +109,7 @@ def merge(sweeps: list[tuple[Path, dict, list[dict]]], policies: list[str]) -> t
         if _digest(_teacher(str(config["teacher"]))) != teacher:
             raise ValueError(f"{folder / 'config.yaml'}: teacher {config['teacher']!r} is not the weights of "
                              f"{first_dir / 'config.yaml'}'s teacher {first['teacher']!r}")
-        attacks += [a for a in _entries(config) if a not in attacks]
+        attacks += [a for a in sweep_entries(config) if a not in attacks]
         for row in found:
             if row["policy"] not in policies:
                 continue
@@ -125,19 +123,20 @@ def merge(sweeps: list[tuple[Path, dict, list[dict]]], policies: list[str]) -> t
                 continue
             rows[key] = row
             taken.setdefault((row["policy"], row["attack"]), folder)
+    by_cell: dict[tuple, dict[tuple, dict]] = {}  # (policy, attack, mode) -> {(R, episode): row}
+    for r in rows.values():
+        by_cell.setdefault((r["policy"], r["attack"], r["action_mode"]), {})[(float(r["R"]), r["episode"])] = r
     cells = {(float(r), e) for r in first["corruption_probs"] for e in range(int(first["episodes"]))}
     for policy in policies:
         for attack in attacks:
             for mode in first["action_modes"]:
-                have = {(float(r["R"]), r["episode"]) for r in rows.values()
-                        if (r["policy"], r["attack"], r["action_mode"]) == (policy, attack, mode)}
+                have = set(by_cell.get((policy, attack, mode), {}))
                 if have != cells:
                     raise ValueError(f"--policies: {policy} has {len(have)} of the {len(cells)} episodes of "
                                      f"{attack} ({mode}) in the sweeps given")
     if 0.0 in {float(r) for r in first["corruption_probs"]} and "greedy" in first["action_modes"]:
         for policy in policies:  # at R = 0 no attack acts: greedy, every attack gives the same flights
-            clean = {a: {r["episode"]: dict(r, attack="") for r in rows.values()
-                         if (r["policy"], r["attack"], r["action_mode"], float(r["R"])) == (policy, a, "greedy", 0.0)}
+            clean = {a: {e: dict(row, attack="") for (r, e), row in by_cell[(policy, a, "greedy")].items() if r == 0.0}
                      for a in attacks}
             odd = next((a for a in attacks if not all(_same(clean[a][e], row) for e, row in clean[attacks[0]].items())),
                        None)
