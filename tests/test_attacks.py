@@ -75,6 +75,8 @@ def make(name: str, rows: int, feats: int):
     critic, policy = RowMLP(rows, feats, 1, scale=1000.0), RowMLP(rows, feats, 3, scale=1000.0)
     if name == "policy_kl":
         return critic, make_attack(name, policy=policy, steps=3)
+    if name == "pa_ad":
+        return critic, make_attack(name, director=RowMLP(rows, feats, 3, scale=1000.0), policy=policy, steps=3)
     if name == "pgd":
         return critic, make_attack(name, steps=3)
     if name == "drag_off":
@@ -436,8 +438,8 @@ def test_random_sign_is_a_random_vertex_of_the_box_by_hand():
 
 # --------------------------------------------------------------------------- registry, hygiene, errors
 def test_registry():
-    assert set(ATTACKS) == {"first_order", "pgd", "policy_kl", "uniform", "gaussian", "random_sign", "drag_off",
-                            "shared_source"}
+    assert set(ATTACKS) == {"first_order", "pgd", "policy_kl", "uniform", "gaussian", "random_sign", "pa_ad",
+                            "drag_off", "shared_source"}
     assert isinstance(make_attack("pgd", steps=4), PGDAttack) and make_attack("pgd", steps=4).steps == 4
     a = UniformAttack()
     assert make_attack(a) is a

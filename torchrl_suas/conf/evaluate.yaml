@@ -44,6 +44,7 @@ attacks: []
 attack: first_order
 attack_target: teacher
 teacher: nominal
+adversaries: []
 action_modes: []
 greedy: true
 max_batch: 1050

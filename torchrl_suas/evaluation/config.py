@@ -20,12 +20,13 @@ from torchrl_suas.io.checkpoint import load_checkpoint
 from torchrl_suas.pretrained import info, policy_path, shipped_path
 from torchrl_suas.runs.config import (ConfigError, RayConfig, RecipeConfig, check, check_backend, check_loadable,
                                       checkpoint_path)
+from torchrl_suas.runs.stages import file_digest
 
 __all__ = ["ACTION_MODES", "ATTACK_TARGETS", "BASELINES", "EPISODE_COLUMNS", "PAPER_GRID", "SIMULATORS",
            "STRONGEST_COLUMNS", "SUITE_EPISODES", "SUITE_GRID", "EvalConfig", "provenance"]
 
 BASELINES = ("no_control", "random")
-ATTACK_TARGETS = ("teacher", "policy_critic", "policy_actor")
+ATTACK_TARGETS = ("teacher", "policy_critic", "policy_actor")  # attack_target (the single-attack keys)
 ACTION_MODES = ("greedy", "sampled")
 #: Who flies the aircraft: our ``AirspaceEnv`` or BlueSky (``BlueSkyAirspaceEnv``, the ``[bluesky]`` extra).
 SIMULATORS = ("airspace", "bluesky")
@@ -53,6 +54,7 @@ class EvalConfig(RecipeConfig):
     attack: str = "first_order"
     attack_target: str = "teacher"  # whose gradient: teacher (paper) | policy_critic | policy_actor
     teacher: str = "nominal"  # checkpoint (or shipped name) whose critic drives the teacher attacks
+    adversaries: list = field(default_factory=list)  # pa_ad@adversary: each policy's learned adversary (run folder or checkpoint; '' for a baseline)
     action_modes: list = field(default_factory=list)  # greedy | sampled; empty: [greedy], or [sampled] with greedy=false
     greedy: bool = True
     max_batch: int = 1050
@@ -113,12 +115,44 @@ class EvalConfig(RecipeConfig):
                 check_loadable(checkpoint_path(str(p), "policies"), self.scenario(), "policies")
         if self.teacher and uses_teacher:
             check_loadable(checkpoint_path(self.teacher, "teacher"), self.scenario(), "teacher")
+        self._check_adversaries()
         cells = self.policy_cells()
         duplicate = next((c for c in cells if cells.count(c) > 1), None)
         check(duplicate is None, "policies", "distinct (label, training seed) pairs: a duplicate would count one "
               f"training run twice; {duplicate} appears twice", self.policies)
         if self.resume:
             self.run_dir = check_resume(self)
+
+    def _check_adversaries(self) -> None:
+        """Each trained policy under ``pa_ad@adversary`` needs a director trained against it (its
+        ``victim`` is the same checkpoint file, by path or by content)."""
+        learned = any(spec.learned for spec in self.suite())
+        check(not self.adversaries or len(self.adversaries) == len(self.policies), "adversaries",
+              f"empty or one per policy ({len(self.policies)})", self.adversaries)
+        check(learned or not self.adversaries, "adversaries", "empty without a pa_ad@adversary entry in attacks",
+              self.adversaries)
+        if not learned:
+            return
+        for policy, adversary in zip(self.policies, self.adversaries or [""] * len(self.policies)):
+            if policy in BASELINES:
+                continue
+            check(bool(adversary), "adversaries", f"a learned adversary (adversary recipe run) for {policy!r}",
+                  self.adversaries)
+            path = checkpoint_path(str(adversary), "adversaries", shipped=False)
+            check_loadable(path, self.scenario(), "adversaries")
+            victim = (load_checkpoint(path)["state"].get("config") or {}).get("victim", "")
+            found = policy_path(str(victim)) if victim else None
+            target = checkpoint_path(str(policy), "policies")
+            same = found is not None and (Path(found).resolve() == Path(target).resolve()
+                                          or file_digest(found) == file_digest(target))
+            check(same, "adversaries", f"a director trained against {policy!r} (its victim: {victim!r})", str(adversary))
+
+    def adversary_of(self, name: str) -> Path | None:
+        """The checkpoint of policy ``name``'s learned adversary (None without one)."""
+        if not self.adversaries:
+            return None
+        spec = dict(zip(map(str, self.policies), map(str, self.adversaries))).get(str(name), "")
+        return checkpoint_path(spec, "adversaries", shipped=False) if spec else None
 
     def policy_cells(self) -> list[tuple[str, int | None]]:
         """``(label, training seed)`` of every policy."""

@@ -14,6 +14,9 @@ entry                       attack
 ``policy_kl@policy_actor``  10-step PGD maximising ``KL(pi(.|S) || pi(.|Xi))`` of the evaluated actor
                             (the MAD attack of SA-PPO's evaluation)
 ``policy_kl@teacher``       the same on the teacher's actor (transfer)
+``pa_ad@adversary``         the learned adversary: a director trained against the evaluated policy
+                            (the ``adversary`` recipe; ``evaluate adversaries=[...]``, one per policy)
+                            picks the action to induce, a 5-step targeted PGD on the actor realises it
 ``uniform``, ``gaussian``,  random and persistent attacks of :mod:`torchrl_suas.transforms.attacks`
 ``random_sign``, ``drag_off``,  (``random_sign``: a random vertex of the box, the gradient-free control of
 ``shared_source``           ``first_order``; ``drag_off``'s R is a per-step capture probability, each
@@ -39,6 +42,7 @@ TARGETS: dict[str, tuple[str, ...]] = {
     "first_order": ("teacher", "policy_critic"),
     "pgd": ("teacher", "policy_critic"),
     "policy_kl": ("policy_actor", "teacher"),
+    "pa_ad": ("adversary",),
 }
 
 #: Named suites (``attacks=<name>``).
@@ -64,7 +68,12 @@ class AttackSpec:
         """Whether the attack differentiates the evaluated policy's own networks."""
         return self.target in ("policy_critic", "policy_actor")
 
-    def build(self, model=None, teacher=None):
+    @property
+    def learned(self) -> bool:
+        """Whether the entry needs a director trained against each evaluated policy (``pa_ad``)."""
+        return self.target == "adversary"
+
+    def build(self, model=None, teacher=None, director=None):
         """``(teacher critic for GPSSpoofTransform or None, Attack)`` for one evaluated policy.
 
         Args:
@@ -72,11 +81,17 @@ class AttackSpec:
                 baseline, which only white-box entries need).
             teacher: the nominal teacher's :class:`~torchrl_suas.models.SUASActorCritic` (for the
                 ``teacher`` target).
+            director: the learned adversary's :class:`~torchrl_suas.models.SUASActorCritic`, trained
+                against ``model`` (for the ``adversary`` target).
         """
         source = teacher if self.target == "teacher" else model
         if self.target is not None and source is None:
             whose = "the teacher checkpoint (teacher=...)" if self.target == "teacher" else "a trained policy"
             raise ValueError(f"attack {self.label}: needs {whose}")
+        if self.learned:
+            if director is None:
+                raise ValueError(f"attack {self.label}: needs the policy's learned adversary (adversaries=...)")
+            return None, make_attack("pa_ad", director=director.policy, policy=model.policy)
         if self.name == "policy_kl":
             return None, make_attack("policy_kl", policy=source.policy)
         if self.target == "teacher":

@@ -68,14 +68,18 @@ def load_policy(name: str, env: AirspaceEnv, seed: int):
     return ActiveAgentsPolicy(model.policy), model
 
 
-def attack_transform(cfg: EvalConfig, spec: AttackSpec, model, env: AirspaceEnv, probs: torch.Tensor, seed: int):
-    """The GPS corruption transform of suite entry ``spec`` for one batched rollout (None when every R is 0)."""
+def attack_transform(cfg: EvalConfig, spec: AttackSpec, model, env: AirspaceEnv, probs: torch.Tensor, seed: int,
+                     name: str = ""):
+    """The GPS corruption transform of suite entry ``spec`` for one batched rollout of policy ``name``
+    (None when every R is 0)."""
     if not (probs > 0).any():
         return None
-    teacher = None
+    teacher = director = None
     if spec.target == "teacher":
         teacher = load_actor_critic(checkpoint_path(cfg.teacher, "teacher"), env, device=env.device)
-    critic, attack = spec.build(model=model, teacher=teacher)
+    if spec.learned:
+        director = load_actor_critic(cfg.adversary_of(name), env, device=env.device)
+    critic, attack = spec.build(model=model, teacher=teacher, director=director)
     # evaluation needs Xi only where an agent is corrupted (adv_for_all=False: ~R of the cost)
     return airspace_spoof_transform(critic, corruption_prob=probs, attack=attack, seed=seed, adv_for_all=False)
 
@@ -96,7 +100,7 @@ def rollout_batch(cfg: EvalConfig, name: str, probs: torch.Tensor, seed: int, de
     ``on_steps(k)`` is called every ``PROGRESS_STEPS`` steps with the episode-steps done since."""
     base = make_env(cfg, len(probs), seed, device)
     policy, model = load_policy(name, base, seed)
-    transform = attack_transform(cfg, spec, model, base, probs.to(device), seed) if model is not None else None
+    transform = attack_transform(cfg, spec, model, base, probs.to(device), seed, name) if model is not None else None
     env = TransformedEnv(base, transform) if transform is not None else base
     exploration = ExplorationType.DETERMINISTIC if mode == "greedy" else ExplorationType.RANDOM
     return rollout(env, policy, seed, exploration, on_steps=on_steps).metrics

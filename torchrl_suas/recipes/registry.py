@@ -28,6 +28,8 @@ RECIPES = {
                     "phase 1: PPO training of the nominal teacher (R = 0)"),
     "robust": Recipe("torchrl_suas.recipes.robust", "RobustConfig",
                      "phase 2: robust PPO under R-contamination with the KL terms (Algorithm 1)"),
+    "adversary": Recipe("torchrl_suas.recipes.adversary", "AdversaryConfig",
+                        "a learned adversary (PA-AD director) of a trained policy, for pa_ad@adversary"),
     "ablate": Recipe("torchrl_suas.recipes.ablate", "AblateConfig",
                      "Fig. 5: train and evaluate the invariance/anchor ablation variants"),
     "reproduce": Recipe("torchrl_suas.recipes.reproduce", "ReproduceConfig",

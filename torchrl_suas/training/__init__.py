@@ -1,6 +1,8 @@
 """The training framework of both phases (the recipes ``train`` and ``robust`` compose it).
 
-- :mod:`~torchrl_suas.training.config`: the schemas :class:`TrainConfig`, :class:`RobustConfig`;
+- :mod:`~torchrl_suas.training.config`: the schemas :class:`TrainConfig`, :class:`RobustConfig`,
+  :class:`AdversaryConfig`;
+- :mod:`~torchrl_suas.training.phases`: :func:`train_nominal`, :func:`train_robust`, :func:`train_adversary`;
 - :mod:`~torchrl_suas.training.builders`: the TorchRL parts a run is made of (``make_*``);
 - :mod:`~torchrl_suas.training.advantage`: masked multi-agent GAE and the active agent rows;
 - :mod:`~torchrl_suas.training.loop`: :func:`train`, :func:`ppo_update`, :class:`TrainHook` (callbacks);
@@ -19,14 +21,15 @@ from torchrl_suas.training.builders import (
     make_env,
     make_loss,
     make_model,
+    make_adversary_env,
     make_optimizer,
     make_robust_env,
     make_robust_loss,
     make_value_norm,
     start_episode,
 )
-from torchrl_suas.training.config import PAPER_CURRICULUM, RobustConfig, TrainConfig
-from torchrl_suas.training.curriculum import CurriculumHook, curriculum_value
+from torchrl_suas.training.config import PAPER_CURRICULUM, AdversaryConfig, RobustConfig, TrainConfig
+from torchrl_suas.training.curriculum import CurriculumHook, SpoofSeedHook, curriculum_value
 from torchrl_suas.training.diagnostics import ACTION_NAMES, policy_statistics, term_gradient_norms
 from torchrl_suas.training.loop import TrainContext, TrainHook, TrainState, batch_stats, ppo_update, train
 from torchrl_suas.training.resume import RESUME_MUTABLE, save_training_checkpoint
@@ -37,8 +40,10 @@ __all__ = [
     "PAPER_CURRICULUM",
     "RESUME_MUTABLE",
     "SCHEDULES",
+    "AdversaryConfig",
     "CurriculumHook",
     "RobustConfig",
+    "SpoofSeedHook",
     "TrainConfig",
     "TrainContext",
     "TrainHook",
@@ -49,6 +54,7 @@ __all__ = [
     "compute_advantages",
     "curriculum_value",
     "episode_seed",
+    "make_adversary_env",
     "make_advantage",
     "make_collector",
     "make_env",

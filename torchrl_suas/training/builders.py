@@ -37,8 +37,9 @@ from torchrl_suas.envs.keys import (
 from torchrl_suas.losses import RobustClipPPOLoss
 from torchrl_suas.models import SUASActorCritic, make_actor_critic
 from torchrl_suas.models.loading import load_actor_critic
-from torchrl_suas.training.config import RobustConfig, TrainConfig
-from torchrl_suas.transforms import MixedAttack, airspace_spoof_transform
+from torchrl_suas.training.config import AdversaryConfig, RobustConfig, TrainConfig
+from torchrl_suas.transforms import MixedAttack, VictimTransform, airspace_spoof_transform
+from torchrl_suas.transforms.attacks.gradient import freeze
 from torchrl_suas.transforms.attacks import Attack
 
 __all__ = [
@@ -57,6 +58,7 @@ __all__ = [
     "training_attack",
     "make_robust_env",
     "make_robust_loss",
+    "make_adversary_env",
 ]
 
 
@@ -201,3 +203,14 @@ def make_robust_loss(cfg: RobustConfig, ac: SUASActorCritic, teacher_policy) -> 
     """:class:`~torchrl_suas.losses.RobustClipPPOLoss` (``eq:total_loss``) anchored on the frozen teacher actor."""
     return make_loss(cfg, ac, RobustClipPPOLoss, teacher_actor=teacher_policy, lambda_inv=cfg.lambda_inv,
                      lambda_anchor=cfg.lambda_anchor, inv_grad_through_clean=cfg.inv_grad_through_clean)
+
+
+def make_adversary_env(cfg: AdversaryConfig, num_envs: int | None = None, seed: int | None = None):
+    """``AirspaceEnv`` + :class:`~torchrl_suas.transforms.VictimTransform` around the frozen ``cfg.victim``:
+    the learned adversary's MDP (its actions are target actions, its reward minus the separation penalty)."""
+    base = make_env(cfg, num_envs, seed)
+    victim = load_actor_critic(cfg.victim_path(), base, device=cfg.device)
+    freeze(victim.operator)
+    return TransformedEnv(base, VictimTransform(victim.policy, base.config, corruption_prob=cfg.corruption_prob,
+                                                victim_mode=cfg.victim_mode, kappa_dg=cfg.kappa_dg,
+                                                steps=cfg.attack_steps, seed=cfg.seed if seed is None else seed))

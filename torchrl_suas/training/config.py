@@ -1,4 +1,5 @@
-"""The schemas of the training recipes: :class:`TrainConfig` (phase 1) and :class:`RobustConfig` (phase 2).
+"""The schemas of the training recipes: :class:`TrainConfig` (phase 1), :class:`RobustConfig` (phase 2)
+and :class:`AdversaryConfig` (the learned adversary of a trained policy).
 
 Defaults are the paper's (Section IV-A); fields marked *ours* are choices the paper does not make.
 Every value is validated when the config is built, so a bad one is a
@@ -19,8 +20,9 @@ from torchrl_suas.runs.config import ConfigError, RecipeConfig, check, check_bac
 from torchrl_suas.training.schedules import SCHEDULES
 from torchrl_suas.transforms.attacks import ATTACKS, MixedAttack
 from torchrl_suas.transforms.kappa import airspace_kappa
+from torchrl_suas.transforms.victim import VICTIM_MODES
 
-__all__ = ["TrainConfig", "RobustConfig", "CollectorConfig", "PAPER_CURRICULUM", "CURRICULUM_MODES", "ATTACK_TARGETS",
+__all__ = ["TrainConfig", "RobustConfig", "AdversaryConfig", "CollectorConfig", "PAPER_CURRICULUM", "CURRICULUM_MODES", "ATTACK_TARGETS",
            "MIXED"]
 
 #: The R values of the paper's phase-2 curriculum (Algorithm 1, line 7).
@@ -290,3 +292,47 @@ class RobustConfig(TrainConfig):
     def teacher_path(self) -> Path:
         """The teacher's checkpoint: a file, a run folder's latest checkpoint, or a shipped policy."""
         return checkpoint_path(self.teacher, "teacher")
+
+
+@dataclass
+class AdversaryConfig(TrainConfig):
+    """Schema of the ``adversary`` recipe (*ours*): PPO of a learned adversary (PA-AD's director)
+    against a fixed ``victim`` (:func:`~torchrl_suas.training.phases.train_adversary`).
+
+    The director is the Fig. 2 actor-critic on the true state; its actions are the target actions
+    that :class:`~torchrl_suas.transforms.VictimTransform` pushes the victim towards, inside the box
+    of ``eq:uncertainty_set``; its reward is minus the separation part of ``eq:reward``. Every
+    :class:`TrainConfig` key applies (budget, PPO values, checkpoints, resume), with ``entropy_coeff``
+    0.01 (the tuned preset's) by default.
+
+    victim: the attacked policy (file, run folder or shipped name).
+    victim_mode: how the victim acts in training: ``sampled`` (default) or ``greedy``.
+    corruption_prob: R of ``eq:r_contam`` during training (default 1: every step is the director's).
+    kappa_dg: the along-route distance bound of the box (m; 60, as the evaluation's).
+    attack_steps: gradient steps of the targeted attack that realises a target (default 5).
+    """
+
+    entropy_coeff: float = 0.01
+    victim: str = ""
+    victim_mode: str = "sampled"
+    corruption_prob: float = 1.0
+    kappa_dg: float = 60.0
+    attack_steps: int = 5
+
+    def __post_init__(self):
+        super().__post_init__()
+        check(bool(self.victim), "victim", "a trained policy's checkpoint file, run folder or shipped name", self.victim)
+        check_loadable(self.victim_path(), self.scenario(), "victim")
+        check(self.victim_mode in VICTIM_MODES, "victim_mode", " or ".join(VICTIM_MODES), self.victim_mode)
+        check(0.0 < self.corruption_prob <= 1.0, "corruption_prob", "in (0, 1]", self.corruption_prob)
+        check(self.kappa_dg >= 0, "kappa_dg", ">= 0 m", self.kappa_dg)
+        check(self.attack_steps >= 1, "attack_steps", ">= 1", self.attack_steps)
+        check(self.scenario().lambda_delay == 0, "env.lambda_delay",
+              "0 (the adversary's reward is eq:reward's separation part)", self.scenario().lambda_delay)
+        check(self.collector_workers == 1 and self.collector.backend == "local", "collector_workers",
+              "1 with collector.backend=local (the victim runs in the collector's env in this process)",
+              self.collector_workers)
+
+    def victim_path(self) -> Path:
+        """The victim's checkpoint: a file, a run folder's latest checkpoint, or a shipped policy."""
+        return checkpoint_path(self.victim, "victim")

@@ -14,7 +14,8 @@ from torchrl_suas.training.builders import episode_seed
 from torchrl_suas.training.config import RobustConfig
 from torchrl_suas.training.loop import TrainContext, TrainHook
 
-__all__ = ["curriculum_value", "CurriculumHook", "CURRICULUM_STREAM", "SPOOF_SEED_OFFSET"]
+__all__ = ["curriculum_value", "episode_spoof_seed", "CurriculumHook", "SpoofSeedHook", "CURRICULUM_STREAM",
+           "SPOOF_SEED_OFFSET"]
 
 #: ``episode_seed(seed, CURRICULUM_STREAM + iteration)`` seeds the sampled curriculum's draw: a
 #: stream index (a prime) far above any episode index, so it never shares a seed with an episode.
@@ -34,15 +35,33 @@ def curriculum_value(cfg: RobustConfig, agent_transitions: int, iteration: int) 
     return values[int(progress * len(values))]
 
 
+def episode_spoof_seed(ctx: TrainContext) -> int | None:
+    """The seed of the transform's corruption draws for the episode the loop has just started (None
+    mid-episode): ``episode_seed(seed + SPOOF_SEED_OFFSET, episode)``."""
+    if ctx.state.steps_into_episode != 0:
+        return None
+    return episode_seed(ctx.cfg.seed + SPOOF_SEED_OFFSET, ctx.state.episodes_started)
+
+
+class SpoofSeedHook(TrainHook):
+    """Reseeds the collector env's transform (``set_seed``) at every episode, as the curriculum does,
+    for a run whose R is fixed (the ``adversary`` recipe)."""
+
+    name = "spoof_seed"
+
+    def on_iteration_start(self, ctx: TrainContext) -> None:
+        seed = episode_spoof_seed(ctx)
+        if seed is not None:
+            ctx.env.transform.set_seed(seed)
+
+
 class CurriculumHook(TrainHook):
     """Sets the transform's ``corruption_prob`` before each collection; reseeds it every episode."""
 
     name = "curriculum"
 
     def on_iteration_start(self, ctx: TrainContext) -> None:
-        seed = None
-        if ctx.state.steps_into_episode == 0:  # the loop has just started a new episode
-            seed = episode_seed(ctx.cfg.seed + SPOOF_SEED_OFFSET, ctx.state.episodes_started)
+        seed = episode_spoof_seed(ctx)
         prob = curriculum_value(ctx.cfg, ctx.state.agent_transitions, ctx.state.iteration)
         if ctx.env is None:  # collector.backend=ray: the transforms live in the Ray actors
             ctx.collector.set_spoof(prob, seed)

@@ -5,7 +5,10 @@
 - :func:`train_robust` (phase 2, the ``robust`` recipe): the same loop on
   ``AirspaceEnv`` + ``GPSSpoofTransform`` driven by the frozen teacher critic, with
   :class:`~torchrl_suas.losses.RobustClipPPOLoss` anchored on the frozen teacher actor and the R
-  curriculum hook.
+  curriculum hook;
+- :func:`train_adversary` (ours, the ``adversary`` recipe): the same loop on ``AirspaceEnv`` +
+  :class:`~torchrl_suas.transforms.VictimTransform`, PPO of a learned adversary against a fixed
+  trained policy (the ``pa_ad@adversary`` entry of the evaluation suite).
 
 :data:`PHASES` maps a recipe name to its schema and entry point, for pipelines that run trainings
 as stages (:mod:`torchrl_suas.experiments.pipeline`).
@@ -17,12 +20,13 @@ import functools
 from typing import Sequence
 
 from torchrl_suas.training.adversary import LearnerAdversaryHook
-from torchrl_suas.training.builders import load_teacher, make_env, make_loss, make_robust_env, make_robust_loss
-from torchrl_suas.training.config import RobustConfig, TrainConfig
-from torchrl_suas.training.curriculum import CurriculumHook
+from torchrl_suas.training.builders import (load_teacher, make_adversary_env, make_env, make_loss, make_robust_env,
+                                            make_robust_loss)
+from torchrl_suas.training.config import AdversaryConfig, RobustConfig, TrainConfig
+from torchrl_suas.training.curriculum import CurriculumHook, SpoofSeedHook
 from torchrl_suas.training.loop import TrainHook, train
 
-__all__ = ["train_nominal", "train_robust", "PHASES"]
+__all__ = ["train_nominal", "train_robust", "train_adversary", "PHASES"]
 
 
 def train_nominal(cfg: TrainConfig, hooks: Sequence[TrainHook] = ()) -> dict:
@@ -51,5 +55,16 @@ def train_robust(cfg: RobustConfig, hooks: Sequence[TrainHook] = ()) -> dict:
                  hooks=[CurriculumHook(), *adversary, *hooks], init_model=init_model)
 
 
+def train_adversary(cfg: AdversaryConfig, hooks: Sequence[TrainHook] = ()) -> dict:
+    """The learned adversary (PA-AD's director) of ``cfg.victim``: PPO of a fresh Fig. 2
+    actor-critic whose actions are the target actions of
+    :class:`~torchrl_suas.transforms.VictimTransform`, rewarded by the victim's losses of separation;
+    returns :func:`~torchrl_suas.training.loop.train`'s summary. Its checkpoint is the director of the
+    evaluation entry ``pa_ad@adversary`` (``evaluate adversaries=[...]``)."""
+    return train(cfg, recipe="adversary", env_factory=make_adversary_env, loss_factory=make_loss,
+                 hooks=[SpoofSeedHook(), *hooks])
+
+
 #: recipe name -> (schema, entry point)
-PHASES = {"train": (TrainConfig, train_nominal), "robust": (RobustConfig, train_robust)}
+PHASES = {"train": (TrainConfig, train_nominal), "robust": (RobustConfig, train_robust),
+          "adversary": (AdversaryConfig, train_adversary)}

@@ -4,7 +4,9 @@
   required, no masks by default);
 - :func:`airspace_spoof_transform` (:mod:`.airspace`): the transform with ``AirspaceEnv``'s kappa and masks;
 - :mod:`.attacks`: pluggable attacks (``first_order``, ``pgd``, ``policy_kl``, ``uniform``,
-  ``gaussian``, ``random_sign``, ``drag_off``, ``shared_source``), :data:`ATTACKS`, :func:`make_attack`;
+  ``gaussian``, ``random_sign``, ``drag_off``, ``shared_source``, ``pa_ad``), :data:`ATTACKS`, :func:`make_attack`;
+- :class:`VictimTransform` (:mod:`.victim`): the learned adversary's MDP, a fixed victim flying the
+  airspace on R-contaminated observations towards the adversary's target actions;
 - :mod:`.kappa`: the bound kappa of ``eq:uncertainty_set`` (:func:`airspace_kappa`);
 - :mod:`.keys`: the keys the transform writes (import them in losses).
 """
@@ -14,6 +16,7 @@ from torchrl_suas.transforms.attacks import (
     ATTACKS,
     Attack,
     AttackContext,
+    DirectorAttack,
     DragOffAttack,
     FirstOrderAttack,
     GaussianAttack,
@@ -22,6 +25,7 @@ from torchrl_suas.transforms.attacks import (
     PolicyKLAttack,
     RandomSignAttack,
     SharedSourceAttack,
+    TargetedPolicyAttack,
     UniformAttack,
     first_order_xi,
     make_attack,
@@ -29,6 +33,7 @@ from torchrl_suas.transforms.attacks import (
     register_attack,
 )
 from torchrl_suas.transforms.gps_spoof import GPSSpoofTransform
+from torchrl_suas.transforms.victim import VICTIM_MODES, VictimTransform
 from torchrl_suas.transforms.kappa import (
     AIRSPACE_POSITION_IDX,
     KAPPA_DG,
@@ -53,6 +58,7 @@ __all__ = [
     "ATTACKS",
     "Attack",
     "AttackContext",
+    "DirectorAttack",
     "DragOffAttack",
     "FirstOrderAttack",
     "GaussianAttack",
@@ -61,7 +67,10 @@ __all__ = [
     "PolicyKLAttack",
     "RandomSignAttack",
     "SharedSourceAttack",
+    "TargetedPolicyAttack",
     "UniformAttack",
+    "VICTIM_MODES",
+    "VictimTransform",
     "first_order_xi",
     "make_attack",
     "project",

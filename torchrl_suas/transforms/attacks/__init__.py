@@ -16,10 +16,14 @@ name                      attack
 ``random_sign``           a random vertex of the box (the gradient-free control of ``first_order``)
 ``drag_off``              persistent spoofing walking the position away (Limitation 1)
 ``shared_source``         one spoofer shifting every aircraft within its radius (correlated)
+``pa_ad``                 the learned adversary: a trained director picks the action to induce,
+                          a targeted PGD on the actor realises it (PA-AD)
 ========================  ==================================================================
 
 :class:`MixedAttack` mixes attacks: each agent's ``Xi`` comes from a component drawn per agent and step.
-It is built from its components, so it is not in the registry. :func:`gather_agents` gives the
+It is built from its components, so it is not in the registry; nor is
+:class:`TargetedPolicyAttack`, whose target action comes from the tensordict (the ``adversary``
+recipe's env, :class:`~torchrl_suas.transforms.VictimTransform`). :func:`gather_agents` gives the
 context of a subset of the agents, so that an attack runs on those agents only (the mixture and
 the transform compact this way).
 
@@ -50,6 +54,7 @@ from torchrl_suas.transforms.attacks.gradient import FirstOrderAttack, PGDAttack
 from torchrl_suas.transforms.attacks.mixture import MixedAttack
 from torchrl_suas.transforms.attacks.noise import GaussianAttack, RandomSignAttack, UniformAttack
 from torchrl_suas.transforms.attacks.persistent import DragOffAttack, SharedSourceAttack
+from torchrl_suas.transforms.attacks.targeted import DirectorAttack, TargetedPolicyAttack
 
 __all__ = [
     "AttackContext",
@@ -62,6 +67,8 @@ __all__ = [
     "RandomSignAttack",
     "DragOffAttack",
     "SharedSourceAttack",
+    "TargetedPolicyAttack",
+    "DirectorAttack",
     "MixedAttack",
     "ATTACKS",
     "make_attack",
@@ -74,5 +81,5 @@ __all__ = [
 
 # the built-in attacks, in the registry under their names (on import of torchrl_suas.transforms)
 for _cls in (FirstOrderAttack, PGDAttack, PolicyKLAttack, UniformAttack, GaussianAttack, RandomSignAttack,
-             DragOffAttack, SharedSourceAttack):
+             DragOffAttack, SharedSourceAttack, DirectorAttack):
     register_attack(_cls)

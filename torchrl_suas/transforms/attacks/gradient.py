@@ -41,6 +41,8 @@ __all__ = [
     "read_value",
     "per_sample",
     "objective_and_grad",
+    "policy_output",
+    "sign_pgd",
     "freeze",
 ]
 
@@ -212,6 +214,29 @@ def _keep_best(best, cand_xi, cand_score, event_dims, maximise: bool):
     return xi, torch.where(better, cand_score, best_score)
 
 
+def sign_pgd(score: Callable[[torch.Tensor], torch.Tensor], obs: torch.Tensor, kappa: torch.Tensor,
+             xi: torch.Tensor, ctx: AttackContext, *, steps: int, step_size: float, keep_best: bool,
+             maximise: bool, who: str) -> torch.Tensor:
+    """Projected sign-gradient steps on a per-sample ``score`` (``[*agent_shape]``) over ``Omega(S)``.
+
+    ``Xi_{i+1} = Proj_Omega(Xi_i +- alpha * sign(grad score(Xi_i)))`` from ``Xi_0 = xi``, with
+    ``alpha = step_size * kappa``, ascending if ``maximise``. With ``keep_best`` the per-sample
+    iterate of best score is returned (one extra evaluation), else the last.
+    """
+    alpha, best = step_size * kappa, None
+    for _ in range(steps):
+        value, grad = objective_and_grad(score, xi, who)
+        if keep_best:
+            best = _keep_best(best, xi, value, ctx.event_dims, maximise=maximise)
+        step = alpha * torch.sign(grad)
+        xi = project(xi + step if maximise else xi - step, obs, kappa)
+    if not keep_best:
+        return xi
+    with torch.no_grad():
+        value = score(xi)
+    return _keep_best(best, xi, value, ctx.event_dims, maximise=maximise)[0]
+
+
 def _check_steps(steps: int, step_size: float | None) -> float:
     if not isinstance(steps, int) or isinstance(steps, bool) or steps < 1:
         raise ValueError(f"steps: must be an int >= 1, got {steps!r}")
@@ -264,20 +289,10 @@ class PGDAttack(_CriticAttack):
         self.steps, self.random_start, self.keep_best = steps, bool(random_start), bool(keep_best)
 
     def forward(self, obs, kappa, ctx):
-        value = self._value_fn(obs, ctx)
-        agent_shape = ctx.agent_shape(obs)
+        value, agent_shape = self._value_fn(obs, ctx), ctx.agent_shape(obs)
         xi = uniform_in_box(obs, kappa, ctx.generator) if self.random_start else obs.clone()
-        alpha, best = self.step_size * kappa, None
-        for _ in range(self.steps):
-            v, grad = objective_and_grad(value, xi, "pgd attack")
-            if self.keep_best:
-                best = _keep_best(best, xi, per_sample(v, agent_shape), ctx.event_dims, maximise=False)
-            xi = project(xi - alpha * torch.sign(grad), obs, kappa)
-        if not self.keep_best:
-            return xi
-        with torch.no_grad():
-            v = per_sample(value(xi), agent_shape)
-        return _keep_best(best, xi, v, ctx.event_dims, maximise=False)[0]
+        return sign_pgd(lambda x: per_sample(value(x), agent_shape), obs, kappa, xi, ctx, steps=self.steps,
+                        step_size=self.step_size, keep_best=self.keep_best, maximise=False, who="pgd attack")
 
     def extra_repr(self) -> str:
         return f"steps={self.steps}, step_size={self.step_size:.4g}, random_start={self.random_start}"
@@ -287,6 +302,26 @@ def _categorical_logits(dist) -> torch.Tensor | None:
     if isinstance(dist, (D.Categorical, D.OneHotCategorical)):
         return dist.logits
     return None
+
+
+def policy_output(policy: Callable, x: torch.Tensor, ctx: AttackContext, logits_key: NestedKey | None = None):
+    """Logits (a categorical policy) or the distribution of ``pi(.|x)``.
+
+    ``policy`` is a TensorDictModule with ``get_dist`` (e.g. a ``ProbabilisticActor``), a
+    TensorDictModule writing logits (read at ``logits_key``, default its first out key), or a
+    callable on the observation tensor returning logits or a ``torch.distributions`` object.
+    """
+    agent_shape = ctx.agent_shape(x)
+    if isinstance(policy, TensorDictModuleBase):
+        if hasattr(policy, "get_dist"):
+            dist = policy.get_dist(input_tensordict(policy, x, ctx.tensordict, ctx.obs_key, agent_shape))
+            logits = _categorical_logits(dist)
+            return dist if logits is None else logits
+        out = call_on_observation(policy, x, ctx.tensordict, ctx.obs_key, agent_shape)
+        return out.get(logits_key if logits_key is not None else policy.out_keys[0])
+    out = policy(x)
+    logits = _categorical_logits(out) if isinstance(out, D.Distribution) else out
+    return out if logits is None else logits
 
 
 def _kl(p, q) -> torch.Tensor:
@@ -327,18 +362,7 @@ class PolicyKLAttack(Attack):
         self.logits_key = logits_key
 
     def _dist(self, x: torch.Tensor, ctx: AttackContext):
-        """Logits (categorical) or a distribution of ``pi(.|x)``."""
-        policy, agent_shape = self.policy, ctx.agent_shape(x)
-        if isinstance(policy, TensorDictModuleBase):
-            if hasattr(policy, "get_dist"):
-                dist = policy.get_dist(input_tensordict(policy, x, ctx.tensordict, ctx.obs_key, agent_shape))
-                logits = _categorical_logits(dist)
-                return dist if logits is None else logits
-            out = call_on_observation(policy, x, ctx.tensordict, ctx.obs_key, agent_shape)
-            return out.get(self.logits_key if self.logits_key is not None else policy.out_keys[0])
-        out = policy(x)
-        logits = _categorical_logits(out) if isinstance(out, D.Distribution) else out
-        return out if logits is None else logits
+        return policy_output(self.policy, x, ctx, self.logits_key)
 
     def forward(self, obs, kappa, ctx):
         agent_shape = ctx.agent_shape(obs)
@@ -351,17 +375,8 @@ class PolicyKLAttack(Attack):
             return per_sample(_kl(clean, self._dist(x, ctx)), agent_shape)
 
         xi = uniform_in_box(obs, kappa, ctx.generator) if self.random_start else obs.clone()
-        alpha, best = self.step_size * kappa, None
-        for _ in range(self.steps):
-            score, grad = objective_and_grad(kl, xi, "policy_kl attack")
-            if self.keep_best:
-                best = _keep_best(best, xi, score, ctx.event_dims, maximise=True)
-            xi = project(xi + alpha * torch.sign(grad), obs, kappa)
-        if not self.keep_best:
-            return xi
-        with torch.no_grad():
-            score = kl(xi)
-        return _keep_best(best, xi, score, ctx.event_dims, maximise=True)[0]
+        return sign_pgd(kl, obs, kappa, xi, ctx, steps=self.steps, step_size=self.step_size,
+                        keep_best=self.keep_best, maximise=True, who="policy_kl attack")
 
     def extra_repr(self) -> str:
         return f"steps={self.steps}, step_size={self.step_size:.4g}, random_start={self.random_start}"
