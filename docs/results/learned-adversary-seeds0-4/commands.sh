@@ -1,0 +1,59 @@
+#!/bin/bash
+# Issue 13 and the strongest-attack evaluation: does a learned adversary find more harm than the strongest suite?
+# Every headline of docs/report-tuned.md takes, per cell, the worst of attacks=strongest (four gradient attacks that
+# each take one to ten local steps against a value or a KL). The extended suite (docs/results/extended-suite-seeds0-4)
+# added the library's gradient-free attacks and found none stronger at R >= 0.5. Neither kind learns: a learned
+# adversary (ATLA, PA-AD; the robust-RL literature's "optimal" attacker) is trained by RL, from whole episodes, to
+# choose which wrong action to induce and when. Here (the adversary recipe, new in this commit's parent):
+#   pa_ad@adversary  a director (the Fig. 2 actor-critic on the true state S, trained with PPO against one fixed
+#                    victim, rewarded by minus the separation part of eq:reward on the true state) draws a target
+#                    action a* per aircraft; a 5-step targeted PGD on the victim's actor, in the evaluation's box,
+#                    pushes the victim towards a* (PA-AD's realisation step for a discrete action space).
+# One director per (training seed, policy): the selected 2x pair (warm_d005_x2_sel, neither_warm_d005_x2_sel) and
+# its teachers (nominal_tuned), seeds 0-4, evaluated on the traffic of their test sweeps and joined with the
+# extended suite's sweeps (eight entries) by tools/merge_sweeps.py.
+# Director settings (AdversaryConfig defaults): a fresh model, director seed = the training seed, 2e6
+# agent-transitions (the phase-2 budget at 1x), c_H = 0.01, the victim sampled in training, R = 1 in training.
+# A learned adversary only adds an entry: the strongest over nine entries can only rise. A weak director (too little
+# training) is a loose lower bound on the worst case, not evidence of robustness.
+# Written before any training of this study (a 3-iteration timing run only: about 240 us of CPU per
+# agent-transition, about 8 CPU-minutes per director):
+#   questions, seeds 0-4, 100 episodes per R, greedy and sampled, each seed against its own teacher:
+#   (1) does pa_ad@adversary cause more NMACs/episode than the suite's strongest entry, and than the eight-entry
+#       strongest, in any (seed, policy, mode, R > 0) cell? Pooled over seeds, per policy, at each R;
+#   (2) the headline under nine entries: the IQM ratio of warm_d005_x2_sel to nominal at R = 0.95, its low-R cells,
+#       P(stage < control) at R = 0.5 and 0.95, agreement of the modes;
+#   (3) pa_ad@adversary against first_order@policy_critic (the suite's strongest at R = 0.95) per policy, seed by
+#       seed: does a learned adversary add harm beyond the one-step white-box attack, and does it change the
+#       stage's standing against its control?
+# Code: the commit that adds this file; one thread per job, two jobs at a time (a two-lane queue).
+D=docs/results
+OUT=$D/learned-adversary-seeds0-4
+for K in 0 1 2 3 4; do
+  S=_seed$K; [ $K = 0 ] && S=
+  for P in warm_d005_x2_sel:robust_warm_d005_x2_sel_tuned neither_warm_d005_x2_sel:neither_warm_d005_x2_sel_tuned \
+           nominal:nominal_tuned; do
+    L=${P%%:*}; V=${P#*:}$S
+    torchrl-suas adversary victim=$V seed=$K threads=1 progress=false run_dir=adv/$L-seed$K
+    python tools/strip_checkpoint.py adv/$L-seed$K $OUT/directors/$L-seed$K.pt
+  done
+  torchrl-suas evaluate "policies=[nominal_tuned$S,robust_warm_d005_x2_sel_tuned$S,neither_warm_d005_x2_sel_tuned$S]" \
+    'labels=[nominal,warm_d005_x2_sel,neither_warm_d005_x2_sel]' teacher=nominal_tuned$S \
+    "adversaries=[$OUT/directors/nominal-seed$K.pt,$OUT/directors/warm_d005_x2_sel-seed$K.pt,$OUT/directors/neither_warm_d005_x2_sel-seed$K.pt]" \
+    'attacks=[pa_ad@adversary]' 'action_modes=[greedy,sampled]' \
+    'corruption_probs=[0,0.15,0.35,0.5,0.95]' episodes=100 eval_seed=$((20000 + 1000 * K)) workers=1 threads=1 \
+    progress=false plot=false run_dir=learned/seed$K
+done
+# Copied here: learned/seed<K>/ as $OUT/learned/seed<K>/ (config.yaml, episodes.csv, summary.csv, strongest.csv),
+# and each director's training curves (adv/<label>-seed<K>/logs/adversary/scalars/train/{reward,nmac_per_1k_agent_steps}.csv)
+# as $OUT/directors/<label>-seed<K>.{reward,nmac}.csv; the CPU time is in each director's counters.
+# 1. join them with the extended suite's joined sweeps (eight entries; the same traffic, checked)
+for K in 0 1 2 3 4; do
+  python tools/merge_sweeps.py --sweep $D/extended-suite-seeds0-4/seed$K/eval --sweep $OUT/learned/seed$K \
+    --policies nominal warm_d005_x2_sel neither_warm_d005_x2_sel --out $OUT/seed$K/eval
+  rm $OUT/seed$K/eval/{episodes.json,summary.md}
+done
+# 2. the headline under nine entries (question 2)
+python tools/headline.py $OUT --robust warm_d005_x2_sel --vs neither_warm_d005_x2_sel --per-seed --power 1
+# 3. per attack over the seeds (questions 1 and 3)
+python tools/attack_table.py $OUT --r 0.15 0.35 0.5 0.95 --minus pa_ad@adversary first_order@policy_critic
