@@ -57,3 +57,15 @@ done
 python tools/headline.py $OUT --robust warm_d005_x2_sel --vs neither_warm_d005_x2_sel --per-seed --power 1
 # 3. per attack over the seeds (questions 1 and 3)
 python tools/attack_table.py $OUT --r 0.15 0.35 0.5 0.95 --minus pa_ad@adversary first_order@policy_critic
+# 4. Added before any sweep of this study, from the first directors' training curves (the seed-0 directors' NMAC
+#    events per 1,000 agent-steps were still rising at the end of the 2e6 budget): a one-seed screen of the
+#    director's budget, not part of questions 1-3. The seed-0 stage's director continued from its final
+#    checkpoint to 8e6 agent-transitions (4x; a fork, run_dir long/...), evaluated as in the loop above on seed 0's
+#    traffic (the stage only), and compared with the 1x director's rows cell by cell.
+torchrl-suas adversary victim=robust_warm_d005_x2_sel_tuned seed=0 threads=1 progress=false total_agent_transitions=8000000 \
+  run_dir=long/warm_d005_x2_sel-seed0-x4 resume=adv/warm_d005_x2_sel-seed0/checkpoints/final.pt
+python tools/strip_checkpoint.py long/warm_d005_x2_sel-seed0-x4 $OUT/directors/warm_d005_x2_sel-seed0-x4.pt
+torchrl-suas evaluate "policies=[robust_warm_d005_x2_sel_tuned]" 'labels=[warm_d005_x2_sel]' teacher=nominal_tuned \
+  "adversaries=[$OUT/directors/warm_d005_x2_sel-seed0-x4.pt]" 'attacks=[pa_ad@adversary]' 'action_modes=[greedy,sampled]' \
+  'corruption_probs=[0,0.15,0.35,0.5,0.95]' episodes=100 eval_seed=20000 workers=1 threads=1 progress=false plot=false \
+  run_dir=learned-x4/seed0
