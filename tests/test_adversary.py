@@ -174,17 +174,29 @@ def test_adversary_config_errors_name_the_key(victim, tmp_path, extra, key):
     assert not (tmp_path / "x").exists()
 
 
-def test_pa_ad_in_a_sweep_and_its_adversaries_checks(victim, tmp_path):
-    director = adversary_run(adversary_cfg(tmp_path / "director", victim, "max_iterations=2"))["run_dir"]
-    common = [f"policies=[{victim},no_control]", "labels=[nominal,no_control]", "episodes=2",
-              "corruption_probs=[0.0,1.0]", "action_modes=[greedy,sampled]", "env.horizon=40", "env.n_slots=8",
-              "env.min_headway=2", "env.arrival_rate=0.3", "progress=false", "plot=false", "workers=1", "threads=1"]
+@pytest.fixture(scope="module")
+def director(victim, tmp_path_factory):
+    """A tiny director of the tiny victim: its run folder."""
+    return adversary_run(adversary_cfg(tmp_path_factory.mktemp("director") / "run", victim, "max_iterations=2"))["run_dir"]
+
+
+def sweep_args(victim):
+    return [f"policies=[{victim},no_control]", "labels=[nominal,no_control]", "episodes=2",
+            "corruption_probs=[0.0,1.0]", "action_modes=[greedy,sampled]", "env.horizon=40", "env.n_slots=8",
+            "env.min_headway=2", "env.arrival_rate=0.3", "progress=false", "plot=false", "workers=1", "threads=1"]
+
+
+def episode_rows(folder):
+    rows = (Path(folder) / "episodes.csv").read_text().splitlines()
+    return [dict(zip(rows[0].split(","), r.split(","))) for r in rows[1:]]
+
+
+def test_pa_ad_in_a_sweep_and_its_adversaries_checks(victim, director, tmp_path):
+    common = sweep_args(victim)
     cfg = parse_config(EvalConfig, [f"run_dir={tmp_path / 'eval'}", *common, f"adversaries=[{director},'']",
                                     "attacks=[pa_ad@adversary,uniform]"])
     evaluate_run(cfg)
-    rows = (tmp_path / "eval/episodes.csv").read_text().splitlines()
-    header = rows[0].split(",")
-    cells = [dict(zip(header, r.split(","))) for r in rows[1:]]
+    cells = episode_rows(tmp_path / "eval")
     pa = [c for c in cells if c["attack"] == "pa_ad@adversary" and c["policy"] == "nominal"]
     assert len(pa) == 2 * 2 * 2  # R x episodes x modes
     at_zero = lambda a: [(c["action_mode"], c["episode"], c["nmac_events"], c["min_separation"])  # noqa: E731
@@ -207,3 +219,23 @@ def test_pa_ad_in_a_sweep_and_its_adversaries_checks(victim, tmp_path):
         parse_config(EvalConfig, [f"run_dir={tmp_path / 'bad'}", *common, f"policies=[{other},no_control]",
                                   f"adversaries=[{director},'']", "attacks=[pa_ad@adversary]"])
     assert not (tmp_path / "bad").exists()
+
+
+def test_merge_sweeps_carries_each_policys_director(victim, director, tmp_path):
+    """A pa_ad sweep joined with a uniform sweep of the same traffic is the sweep of both entries."""
+    from tiny import load_tool
+
+    runs = {}
+    for name, attacks, extra in [("both", "[pa_ad@adversary,uniform]", [f"adversaries=[{director},'']"]),
+                                 ("pa", "[pa_ad@adversary]", [f"adversaries=[{director},'']"]),
+                                 ("un", "[uniform]", [])]:
+        evaluate_run(parse_config(EvalConfig, [f"run_dir={tmp_path / name}", *sweep_args(victim), *extra,
+                                               f"attacks={attacks}"]))
+        runs[name] = tmp_path / name
+    merge = load_tool("merge_sweeps")
+    assert merge.main(["--sweep", str(runs["un"]), "--sweep", str(runs["pa"]), "--policies", "nominal", "no_control",
+                       "--out", str(tmp_path / "joined")]) == 0
+    key = lambda r: tuple(sorted(r.items()))  # noqa: E731
+    assert sorted(map(key, episode_rows(tmp_path / "joined"))) == sorted(map(key, episode_rows(runs["both"])))
+    config = (tmp_path / "joined/config.yaml").read_text()
+    assert f"- {director}" in config and "pa_ad@adversary" in config

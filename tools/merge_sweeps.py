@@ -21,7 +21,8 @@ every sweep has (a metric added to ``evaluate`` later is left out) and are analy
 attack over the union, CIs, completed fractions against no control on the same airspaces) and written
 as its outputs in ``--out`` (a new folder), with ``sources.csv`` saying which sweep gave each (policy,
 attack). ``--rename OLD=NEW`` labels policy ``OLD`` ``NEW`` in the joined sweep, e.g. a checkpoint that is
-both a run's chosen and its last one, written under either name. Bad input: one line naming the argument or
+both a run's chosen and its last one, written under either name. The learned adversary of each policy
+(``adversaries``, for ``pa_ad@adversary``) comes from the sweep that ran it. Bad input: one line naming the argument or
 file, exit 2, before ``--out`` is made.
 """
 
@@ -82,6 +83,18 @@ def read_sweep(folder: Path) -> tuple[dict, list[dict]]:
         if not (folder / name).is_file():
             _fail(f"--sweep: {folder / name} not found (not a finished evaluate run folder)")
     return yaml.safe_load((folder / "config.yaml").read_text()), read_episodes_csv(folder / "episodes.csv")
+
+
+def _directors(sweeps: list[tuple[Path, dict, list[dict]]], policies: list[str]) -> list[str]:
+    """The learned adversary of every joined policy (``adversaries``, for ``pa_ad@adversary``), from the
+    sweeps that ran one; empty when none did."""
+    found: dict[str, str] = {}
+    for _, config, _ in sweeps:
+        if config.get("adversaries"):
+            cells = parse_config(EvalConfig, values={**config, "resume": ""}).policy_cells()
+            for (label, _), director in zip(cells, config["adversaries"]):
+                found.setdefault(label, str(director))
+    return [found.get(p, "") for p in policies] if found else []
 
 
 def merge(sweeps: list[tuple[Path, dict, list[dict]]], policies: list[str]) -> tuple[dict, list[dict], list[dict]]:
@@ -145,7 +158,8 @@ def merge(sweeps: list[tuple[Path, dict, list[dict]]], policies: list[str]) -> t
                                  f"({taken[(policy, attacks[0])]}) and {odd} ({taken[(policy, odd)]}); no attack acts "
                                  "there, so these are not one policy on the same traffic")
     index = [labels.index(p) for p in policies]
-    config = dict(first, attacks=attacks, policies=[first["policies"][i] for i in index], labels=policies)
+    config = dict(first, attacks=attacks, policies=[first["policies"][i] for i in index], labels=policies,
+                  adversaries=_directors(sweeps, policies))
     sources = [{"policy": p, "attack": a, "sweep": str(taken[(p, a)])} for p in policies for a in attacks]
     return config, sorted(rows.values(), key=lambda r: (policies.index(r["policy"]), attacks.index(r["attack"]),
                                                         r["action_mode"], r["R"], r["episode"])), sources
