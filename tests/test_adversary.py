@@ -143,7 +143,8 @@ def test_victim_transform_refuses_a_delay_term_and_bad_modes():
 def victim(tmp_path_factory):
     """A tiny phase-1 run: the victim's run folder."""
     tmp = tmp_path_factory.mktemp("victim")
-    return Path(train_run(parse_config(TrainConfig, [f"run_dir={tmp / 'nominal'}", *TINY, "max_iterations=2"]))["run_dir"])
+    out = train_run(parse_config(TrainConfig, [f"run_dir={tmp / 'nominal'}", *TINY, "max_iterations=2"]))
+    return Path(out["run_dir"])
 
 
 def adversary_cfg(path, victim, *extra):
@@ -153,7 +154,8 @@ def adversary_cfg(path, victim, *extra):
 def test_adversary_resume_is_bit_identical(victim, tmp_path):
     full = adversary_run(adversary_cfg(tmp_path / "full", victim, "max_iterations=4", "checkpoint_every=2"))
     part = adversary_run(adversary_cfg(tmp_path / "part", victim, "max_iterations=2"))
-    resumed = adversary_run(adversary_cfg(tmp_path / "part", victim, "max_iterations=4", f"resume={part['checkpoint']}"))
+    resumed = adversary_run(adversary_cfg(tmp_path / "part", victim, "max_iterations=4",
+                                          f"resume={part['checkpoint']}"))
     a, b = model_state(full["checkpoint"]), model_state(resumed["checkpoint"])
     for key in ("model", "optimizer", "rng"):
         assert_state_equal(a[key], b[key])
@@ -177,7 +179,8 @@ def test_adversary_config_errors_name_the_key(victim, tmp_path, extra, key):
 @pytest.fixture(scope="module")
 def director(victim, tmp_path_factory):
     """A tiny director of the tiny victim: its run folder."""
-    return adversary_run(adversary_cfg(tmp_path_factory.mktemp("director") / "run", victim, "max_iterations=2"))["run_dir"]
+    run_dir = tmp_path_factory.mktemp("director") / "run"
+    return adversary_run(adversary_cfg(run_dir, victim, "max_iterations=2"))["run_dir"]
 
 
 def sweep_args(victim):

@@ -54,7 +54,7 @@ class EvalConfig(RecipeConfig):
     attack: str = "first_order"
     attack_target: str = "teacher"  # whose gradient: teacher (paper) | policy_critic | policy_actor
     teacher: str = "nominal"  # checkpoint (or shipped name) whose critic drives the teacher attacks
-    adversaries: list = field(default_factory=list)  # pa_ad@adversary: each policy's learned adversary (run folder or checkpoint; '' for a baseline)
+    adversaries: list = field(default_factory=list)  # pa_ad@adversary: each policy's director ('' for a baseline)
     action_modes: list = field(default_factory=list)  # greedy | sampled; empty: [greedy], or [sampled] with greedy=false
     greedy: bool = True
     max_batch: int = 1050

@@ -16,12 +16,12 @@ from torchrl_suas.training.advantage import active_rows, compute_advantages, nor
 from torchrl_suas.training.builders import (
     collector_policy,
     episode_seed,
+    make_adversary_env,
     make_advantage,
     make_collector,
     make_env,
     make_loss,
     make_model,
-    make_adversary_env,
     make_optimizer,
     make_robust_env,
     make_robust_loss,

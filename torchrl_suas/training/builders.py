@@ -39,8 +39,8 @@ from torchrl_suas.models import SUASActorCritic, make_actor_critic
 from torchrl_suas.models.loading import load_actor_critic
 from torchrl_suas.training.config import AdversaryConfig, RobustConfig, TrainConfig
 from torchrl_suas.transforms import MixedAttack, VictimTransform, airspace_spoof_transform
-from torchrl_suas.transforms.attacks.gradient import freeze
 from torchrl_suas.transforms.attacks import Attack
+from torchrl_suas.transforms.attacks.gradient import freeze
 
 __all__ = [
     "EnvFactory",

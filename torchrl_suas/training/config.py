@@ -22,8 +22,8 @@ from torchrl_suas.transforms.attacks import ATTACKS, MixedAttack
 from torchrl_suas.transforms.kappa import airspace_kappa
 from torchrl_suas.transforms.victim import VICTIM_MODES
 
-__all__ = ["TrainConfig", "RobustConfig", "AdversaryConfig", "CollectorConfig", "PAPER_CURRICULUM", "CURRICULUM_MODES", "ATTACK_TARGETS",
-           "MIXED"]
+__all__ = ["TrainConfig", "RobustConfig", "AdversaryConfig", "CollectorConfig", "PAPER_CURRICULUM", "CURRICULUM_MODES",
+           "ATTACK_TARGETS", "MIXED"]
 
 #: The R values of the paper's phase-2 curriculum (Algorithm 1, line 7).
 PAPER_CURRICULUM = (0.0, 0.05, 0.15, 0.25, 0.35, 0.5)
