@@ -620,15 +620,15 @@ def test_merge_sweeps_joins_the_attacks_of_sweeps_of_the_same_traffic(tmp_path, 
     sources = list(csv.DictReader(open(tmp_path / "m" / "sources.csv")))
     assert {(r["attack"], Path(r["sweep"]).name) for r in sources} == {
         ("first_order@teacher", "a"), ("uniform", "a"), ("random_sign", "b")}
-    # b again, its min_separation off in the last float32 bits, its teacher a file gone since (read as the shipped
-    # name): it joins a as b does
+    # b again, its min_separation off in the last float32 bits, its flight_hours not recorded (empty: code before
+    # that metric), its teacher a file gone since (read as the shipped name): it joins a as b does
     rows = (tmp_path / "b" / "episodes.csv").read_text().splitlines()
     (tmp_path / "g").mkdir()
     config = yaml.safe_load((tmp_path / "b" / "config.yaml").read_text())
     (tmp_path / "g" / "config.yaml").write_text(yaml.safe_dump(dict(config, teacher="/gone/worktree/nominal.pt")))
-    column = rows[0].split(",").index("min_separation")
-    nudged = [rows[0]] + [",".join(f"{float(c) * (1 + 1e-8)!r}" if i == column else c for i, c in enumerate(line.split(",")))
-                          for line in rows[1:]]
+    column, blank = (rows[0].split(",").index(name) for name in ("min_separation", "flight_hours"))
+    edit = lambda i, c: f"{float(c) * (1 + 1e-8)!r}" if i == column else "" if i == blank else c  # noqa: E731
+    nudged = [rows[0]] + [",".join(edit(i, c) for i, c in enumerate(line.split(","))) for line in rows[1:]]
     (tmp_path / "g" / "episodes.csv").write_text("\n".join(nudged) + "\n")
     assert call("a", "g", out="mg") == 0
     assert lines("mg", "strongest.csv") == lines("m", "strongest.csv")

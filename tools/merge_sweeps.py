@@ -60,8 +60,11 @@ def _digest(path: Path) -> str:
 
 def _same(a: dict, b: dict) -> bool:
     """Equal rows, numbers up to float32 rounding (relative 1e-6: code versions may round a metric such as
-    ``min_separation`` in its last bit) and NaN equal to NaN (no completed flight: a NaN delay)."""
+    ``min_separation`` in its last bit), NaN equal to NaN (no completed flight: a NaN delay), and an empty
+    value (a metric the code of an earlier sweep did not record, e.g. ``flight_hours``) equal to any."""
     def close(x, y) -> bool:
+        if x is None or y is None:
+            return True
         if isinstance(x, float) and isinstance(y, float):
             return (math.isnan(x) and math.isnan(y)) or math.isclose(x, y, rel_tol=1e-6, abs_tol=1e-9)
         return x == y
