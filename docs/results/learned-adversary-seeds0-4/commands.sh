@@ -69,3 +69,33 @@ torchrl-suas evaluate "policies=[robust_warm_d005_x2_sel_tuned]" 'labels=[warm_d
   "adversaries=[$OUT/directors/warm_d005_x2_sel-seed0-x4.pt]" 'attacks=[pa_ad@adversary]' 'action_modes=[greedy,sampled]' \
   'corruption_probs=[0,0.15,0.35,0.5,0.95]' episodes=100 eval_seed=20000 workers=1 threads=1 progress=false plot=false \
   run_dir=learned-x4/seed0
+# 5. (Analysis added after the sweeps.) How far each director's training went, beside the harm it did: the mean
+#    NMAC events per 1,000 agent-steps of its first and last 20 training iterations (R = 1, its victim sampled),
+#    and pa_ad@adversary's and the suite's strongest mean NMAC/episode at R = 0.95 on the test traffic.
+python - <<'PY'
+import csv, statistics as st
+OUT = "docs/results/learned-adversary-seeds0-4"
+suite = ("first_order@teacher", "first_order@policy_critic", "pgd@policy_critic", "policy_kl@policy_actor")
+print("| director | training NMAC/1k, first / last 20 iterations | pa_ad@adversary greedy / sampled | suite's strongest |")
+print("|---|---|---|---|")
+for k in range(5):
+    rows = list(csv.DictReader(open(f"{OUT}/seed{k}/eval/summary.csv")))
+    mean = {(r["policy"], r["action_mode"], r["attack"]): float(r["nmac_events_mean"]) for r in rows if r["R"] == "0.95"}
+    for label in ("nominal", "warm_d005_x2_sel", "neither_warm_d005_x2_sel"):
+        v = [float(line.split(",")[1]) for line in open(f"{OUT}/directors/{label}-seed{k}.nmac.csv").read().split()]
+        pa = " / ".join(f"{mean[(label, m, 'pa_ad@adversary')]:.2f}" for m in ("greedy", "sampled"))
+        best = " / ".join(f"{max(mean[(label, m, a)] for a in suite):.2f}" for m in ("greedy", "sampled"))
+        print(f"| {label}, seed {k} | {st.mean(v[:20]):.3f} / {st.mean(v[-20:]):.3f} | {pa} | {best} |")
+PY
+# 6. (Analysis of command 4.) The seed-0 stage under its 1x and 4x directors, per R and mode (the mean and the
+#    evaluation's bootstrap CI of NMAC/episode; the same traffic):
+python - <<'PY'
+import csv
+OUT = "docs/results/learned-adversary-seeds0-4"
+rows = lambda p: {(r["R"], r["action_mode"]): r for r in csv.DictReader(open(p)) if r["policy"] == "warm_d005_x2_sel"}
+one, four = rows(f"{OUT}/learned/seed0/summary.csv"), rows(f"{OUT}/learned-x4/seed0/summary.csv")
+cell = lambda r: f"{float(r['nmac_events_mean']):.2f} [{float(r['nmac_events_ci_lo']):.2f}, {float(r['nmac_events_ci_hi']):.2f}]"
+print("| R | mode | 1x director | 4x director |\n|---|---|---|---|")
+for key in sorted(four, key=lambda k: (float(k[0]), k[1])):
+    print(f"| {key[0]} | {key[1]} | {cell(one[key])} | {cell(four[key])} |")
+PY
