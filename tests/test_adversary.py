@@ -242,3 +242,19 @@ def test_merge_sweeps_carries_each_policys_director(victim, director, tmp_path):
     assert sorted(map(key, episode_rows(tmp_path / "joined"))) == sorted(map(key, episode_rows(runs["both"])))
     config = (tmp_path / "joined/config.yaml").read_text()
     assert f"- {director}" in config and "pa_ad@adversary" in config
+
+
+def test_strip_checkpoint_keeps_what_evaluation_needs(director, tmp_path, capsys):
+    from tiny import load_tool
+
+    strip = load_tool("strip_checkpoint")
+    out = strip.strip(director, tmp_path / "director.pt")
+    kept, full = model_state(out), model_state(Path(director) / "checkpoints" / "latest.pt")
+    assert set(kept) == {"model", "config", "counters"}
+    assert_state_equal(kept["model"], full["model"])
+    assert kept["config"]["victim"] == full["config"]["victim"]
+    for source, target, message in ((tmp_path / "nowhere", tmp_path / "x.pt", "not a checkpoint"),
+                                    (director, out, "exists")):
+        with pytest.raises(SystemExit) as error:
+            strip.strip(source, target)
+        assert error.value.code == 2 and message in capsys.readouterr().err

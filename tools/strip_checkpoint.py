@@ -11,6 +11,7 @@ The output is no longer resumable.
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from torchrl_suas.io.checkpoint import load_checkpoint, resolve_checkpoint, save_checkpoint
@@ -18,12 +19,18 @@ from torchrl_suas.io.checkpoint import load_checkpoint, resolve_checkpoint, save
 KEPT = ("model", "config", "counters")
 
 
+def _fail(message: str) -> None:
+    print(f"strip_checkpoint.py: {message}", file=sys.stderr)
+    raise SystemExit(2)
+
+
 def strip(source: str | Path, out: str | Path) -> Path:
+    """Write ``out`` with the kept entries of ``source``'s checkpoint; exit 2 naming the file otherwise."""
     path = resolve_checkpoint(str(source))
     if path is None:
-        raise SystemExit(f"{source}: not a checkpoint file or run folder")
+        _fail(f"{source}: not a checkpoint file or run folder")
     if Path(out).exists():
-        raise SystemExit(f"{out}: exists")
+        _fail(f"{out}: exists (the output is a new file)")
     payload = load_checkpoint(path)
     save_checkpoint(Path(out), {k: payload["state"][k] for k in KEPT if k in payload["state"]},
                     metadata=payload["metadata"])
