@@ -206,16 +206,16 @@ def test_pa_ad_in_a_sweep_and_its_adversaries_checks(victim, director, tmp_path)
                          for c in cells if c["attack"] == a and c["policy"] == "nominal" and float(c["R"]) == 0]
     assert at_zero("pa_ad@adversary") == at_zero("uniform")  # no attack acts at R = 0: the same traffic
     assert parse_suite(["pa_ad@adversary"])[0].learned
+    pa_ad = "attacks=[pa_ad@adversary]"
     errors = [
-        ([], "adversaries: must be a learned adversary"),
-        ([f"adversaries=[{director}]"], "adversaries: must be empty or one per policy"),
-        ([f"adversaries=[{tmp_path}/nowhere,'']"], "adversaries: must be an existing checkpoint"),
-        ([f"adversaries=[{director},'']", "attacks=[uniform]"], "adversaries: must be empty without"),
+        ([pa_ad], "adversaries: must be a learned adversary"),
+        ([pa_ad, f"adversaries=[{director}]"], "adversaries: must be empty or one per policy"),
+        ([pa_ad, f"adversaries=[{tmp_path}/nowhere,'']"], "adversaries: must be an existing checkpoint"),
+        (["attacks=[uniform]", f"adversaries=[{director},'']"], "adversaries: must be empty without"),
     ]
     for extra, message in errors:
         with pytest.raises(ConfigError, match=message):
-            parse_config(EvalConfig, [f"run_dir={tmp_path / 'bad'}", *common,
-                                      *(extra if "attacks=[uniform]" in extra else [*extra, "attacks=[pa_ad@adversary]"])])
+            parse_config(EvalConfig, [f"run_dir={tmp_path / 'bad'}", *common, *extra])
     other = Path(train_run(parse_config(TrainConfig, [f"run_dir={tmp_path / 'other'}", *TINY, "max_iterations=1",
                                                       "seed=3"]))["run_dir"])
     with pytest.raises(ConfigError, match="adversaries: must be a director trained against"):
