@@ -59,6 +59,13 @@ HOLD_ACTION = 1
 GHOST_DISTANCE = 10 * MAX_DETECTION_RADIUS
 
 
+def speed_command(action: torch.Tensor, acted: torch.Tensor, config: ScenarioConfig,
+                  dtype: torch.dtype = torch.float32) -> torch.Tensor:
+    """The speed change u (m/s) of ``Categorical(3)`` actions (0: -Delta v, 1 hold, 2: +Delta v); 0 where
+    ``acted`` is False (no aircraft in the slot)."""
+    return (action.to(dtype) - HOLD_ACTION) * config.speed_delta * acted
+
+
 def resolve_device(device) -> torch.device:
     """``torch.device`` from a string/device, with a clear error for unknown or unavailable ones."""
     try:
@@ -328,7 +335,7 @@ class AirspaceEnv(EnvBase):
         if action.shape != (self.n_envs, self.n_slots):
             raise ValueError(f"action {ACTION_KEY}: expected shape {(self.n_envs, self.n_slots)}, got {tuple(action.shape)}")
         acted = self.active.clone()
-        command = (action.to(self.speed.dtype) - HOLD_ACTION) * cfg.speed_delta * acted
+        command = speed_command(action, acted, cfg, self.speed.dtype)
         arrived = self._move(command)
         self.time += cfg.dt
         spawned = self._spawn(free=~acted)

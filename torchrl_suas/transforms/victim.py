@@ -22,6 +22,7 @@ from tensordict import TensorDictBase
 from torchrl.envs import Transform
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
+from torchrl_suas.envs.airspace import speed_command
 from torchrl_suas.envs.config import ScenarioConfig
 from torchrl_suas.envs.keys import ACTION_KEY, AGENTS, INTRUDER_MASK_KEY, MASK_KEY, OBS_KEY, REWARD_KEY
 from torchrl_suas.envs.reward import control_penalty
@@ -32,7 +33,6 @@ from torchrl_suas.transforms.kappa import KAPPA_DG
 __all__ = ["VICTIM_MODES", "VictimTransform"]
 
 VICTIM_MODES = ("greedy", "sampled")
-HOLD_ACTION = 1  # ACTION_KEY: 0 is -Delta v, 1 hold, 2 +Delta v
 
 
 class VictimTransform(Transform):
@@ -110,7 +110,7 @@ class VictimTransform(Transform):
         """The adversary's reward: ``-(r - g(u))`` = minus the separation part of ``eq:reward``."""
         action = tensordict.get(ACTION_KEY)  # the victim's (after _inv_call)
         acted = tensordict.get(MASK_KEY)
-        command = (action.to(torch.float32) - HOLD_ACTION) * self.scenario.speed_delta * acted
+        command = speed_command(action, acted, self.scenario)
         g = torch.where(acted, control_penalty(command, self.scenario), torch.zeros_like(command))
         next_tensordict.set(REWARD_KEY, -(next_tensordict.get(REWARD_KEY) - g.unsqueeze(-1)))
         return next_tensordict
